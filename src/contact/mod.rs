@@ -1,0 +1,1 @@
+//! contact (in progress)
