@@ -14,6 +14,7 @@ pub mod io;
 pub mod material;
 pub mod math;
 pub mod neighbours;
+pub mod par;
 pub mod particles;
 pub mod run;
 pub mod solver;

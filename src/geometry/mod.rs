@@ -1,1 +1,175 @@
-//! geometry (in progress)
+//! FVPM geometry of one configuration: volumes Vᵢ, interaction vectors Γᵢⱼ, βᵢⱼ and boundary
+//! vectors βᵇᵢ of spherical top-hat kernels (method.md §1–2).
+//!
+//! Storage follows the neighbour CSR ([`NeighbourCsr`]): for slot `s` of particle `o` whose
+//! neighbour is `n`, `gamma_on[s] = Γ_{n o}` — the integral on the surface of sphere `o`. Hence
+//! for particle `i` and its neighbour `j` at slot `s`:
+//!
+//! `βᵢⱼ = Γᵢⱼ − Γⱼᵢ = gamma_on[mirror[s]] − gamma_on[s]`,
+//!
+//! and the same expression evaluated at `mirror[s]` is bitwise `−βᵢⱼ`.
+//!
+//! Each sphere is processed independently ([`interaction::process_sphere`]), in parallel. A
+//! sphere only needs re-evaluation when its neighbourhood has changed shape: [`Geometry::compute`]
+//! takes an optional per-particle mask so the solver can refresh only deformed neighbourhoods
+//! (the amortisation strategy documented in BENCHMARKS.md).
+
+pub mod interaction;
+
+use crate::math::{Mat3, Vec3};
+use crate::neighbours::NeighbourCsr;
+use crate::par::SyncSlice;
+use interaction::{process_sphere, ArcScratch, ArcTolerances, SphereOutput};
+use rayon::prelude::*;
+use std::cell::RefCell;
+
+thread_local! {
+    static SCRATCH: RefCell<ArcScratch> = RefCell::new(ArcScratch::default());
+}
+
+/// Interaction vectors and surface sums of one configuration.
+#[derive(Clone, Debug, Default)]
+pub struct Geometry {
+    /// `Γ_{n o}` per CSR slot (m²), see the module docs.
+    pub gamma_on: Vec<Vec3>,
+    /// `S_{n o}` per CSR slot (m²): scalar twin of `gamma_on`, used for exact volumes.
+    pub scalar_on: Vec<f64>,
+    /// `S_oo = ∫_{∂B_o} w_o/σ⁻ dS` per particle (m²).
+    pub self_scalar: Vec<f64>,
+    /// Free-surface vector βᵇᵢ per particle (m²).
+    pub boundary_vector: Vec<Vec3>,
+    /// Free-surface area Aᵇᵢ per particle (m²).
+    pub boundary_area: Vec<f64>,
+    /// Arcs processed per particle at its last evaluation.
+    pub arcs: Vec<u32>,
+    /// Tolerances of the arc algorithm.
+    pub tolerances: ArcTolerances,
+}
+
+impl Geometry {
+    /// Evaluates the spheres `i` with `mask[i]` (all when `mask` is `None`). `weights` are the
+    /// kernel weights wᵢ (1 for every live particle; a fading particle has 0 < w < 1).
+    /// When the neighbour lists changed since the last call, every sphere must be evaluated.
+    pub fn compute(
+        &mut self,
+        x: &[Vec3],
+        h: &[f64],
+        w: &[f64],
+        nb: &NeighbourCsr,
+        mask: Option<&[bool]>,
+    ) {
+        let n = x.len();
+        let m = nb.index.len();
+        self.gamma_on.resize(m, Vec3::zeros());
+        self.scalar_on.resize(m, 0.0);
+        self.self_scalar.resize(n, 0.0);
+        self.boundary_vector.resize(n, Vec3::zeros());
+        self.boundary_area.resize(n, 0.0);
+        self.arcs.resize(n, 0);
+        let tol = self.tolerances;
+        let g = SyncSlice::new(&mut self.gamma_on);
+        let s = SyncSlice::new(&mut self.scalar_on);
+        let ss = SyncSlice::new(&mut self.self_scalar);
+        let bv = SyncSlice::new(&mut self.boundary_vector);
+        let ba = SyncSlice::new(&mut self.boundary_area);
+        let ar = SyncSlice::new(&mut self.arcs);
+        (0..n).into_par_iter().with_min_len(16).for_each(|j| {
+            if let Some(mk) = mask {
+                if !mk[j] {
+                    return;
+                }
+            }
+            let r = nb.range(j);
+            let idx = &nb.index[r.clone()];
+            // SAFETY: sphere j owns its CSR slots and its per-particle entries.
+            let (gs, sc) = unsafe { (g.slice_mut(r.start, r.end), s.slice_mut(r.start, r.end)) };
+            let res = SCRATCH.with(|cell| {
+                let mut scratch = cell.borrow_mut();
+                process_sphere(
+                    &x[j],
+                    h[j],
+                    w[j],
+                    idx.iter().map(|&k| x[k as usize]),
+                    idx.iter().map(|&k| h[k as usize]),
+                    idx.iter().map(|&k| w[k as usize]),
+                    &tol,
+                    &mut scratch,
+                    SphereOutput { gamma: gs, scalar: sc },
+                )
+            });
+            unsafe {
+                ss.write(j, res.self_scalar);
+                bv.write(j, res.boundary_vector);
+                ba.write(j, res.boundary_area);
+                ar.write(j, res.arcs);
+            }
+        });
+    }
+
+    /// `βᵢⱼ` at slot `s` (particle `i`, neighbour `nb.index[s]`), m².
+    #[inline]
+    pub fn beta(&self, nb: &NeighbourCsr, s: usize) -> Vec3 {
+        self.gamma_on[nb.mirror[s] as usize] - self.gamma_on[s]
+    }
+
+    /// Exact volumes `V_i = ⅓[h_i S_ii + Σ_j (h_j S_ij + (x_j − x_i)·Γ_ij)]` (m³).
+    pub fn volumes_into(&self, x: &[Vec3], h: &[f64], nb: &NeighbourCsr, out: &mut Vec<f64>) {
+        out.resize(x.len(), 0.0);
+        out.par_iter_mut().enumerate().for_each(|(i, v)| {
+            let mut acc = h[i] * self.self_scalar[i];
+            for s in nb.range(i) {
+                let j = nb.index[s] as usize;
+                let mi = nb.mirror[s] as usize; // slot (j, i): Γ_ij, S_ij on sphere j
+                acc += h[j] * self.scalar_on[mi] + (x[j] - x[i]).dot(&self.gamma_on[mi]);
+            }
+            *v = acc / 3.0;
+        });
+    }
+
+    /// Volume of the union of supports from the free surface alone,
+    /// `|Ω| = ⅓ Σ_j [h_j Aᵇ_j + (x_j − c)·βᵇ_j]` with `c` the first particle (m³). An
+    /// independent check of `Σ V_i = |Ω|`.
+    pub fn union_volume(&self, x: &[Vec3], h: &[f64]) -> f64 {
+        let c = x.first().copied().unwrap_or_else(Vec3::zeros);
+        crate::par::chunked_sum(x.len(), |j| (h[j] * self.boundary_area[j] + (x[j] - c).dot(&self.boundary_vector[j])) / 3.0)
+    }
+
+    /// Closure residual of particle `i`, `‖Σⱼ βᵢⱼ + βᵇᵢ‖ / Σⱼ ‖βᵢⱼ‖` (dimensionless).
+    pub fn closure_residual(&self, nb: &NeighbourCsr, i: usize) -> f64 {
+        let mut sum = self.boundary_vector[i];
+        let mut mag = 0.0;
+        for s in nb.range(i) {
+            let b = self.beta(nb, s);
+            sum += b;
+            mag += b.norm();
+        }
+        if mag > 0.0 {
+            sum.norm() / mag
+        } else {
+            sum.norm()
+        }
+    }
+
+    /// Moment matrix `Mᵢ = (1/2Vᵢ) Σⱼ (xⱼ − xᵢ) ⊗ βᵢⱼ` (equals I on regular lattices).
+    pub fn moment_matrix(&self, x: &[Vec3], v: &[f64], nb: &NeighbourCsr, i: usize) -> Mat3 {
+        let mut m = Mat3::zeros();
+        for s in nb.range(i) {
+            let j = nb.index[s] as usize;
+            m += (x[j] - x[i]) * self.beta(nb, s).transpose();
+        }
+        m / (2.0 * v[i])
+    }
+
+    /// Exact `dVᵢ/dt = Σⱼ (Γᵢⱼ·ẋⱼ − Γⱼᵢ·ẋᵢ) + βᵇᵢ·ẋᵢ` for fixed supports (method.md §1.4), m³/s.
+    pub fn volume_rate_into(&self, xdot: &[Vec3], nb: &NeighbourCsr, out: &mut Vec<f64>) {
+        out.resize(xdot.len(), 0.0);
+        out.par_iter_mut().enumerate().for_each(|(i, r)| {
+            let mut acc = self.boundary_vector[i].dot(&xdot[i]);
+            for s in nb.range(i) {
+                let j = nb.index[s] as usize;
+                acc += self.gamma_on[nb.mirror[s] as usize].dot(&xdot[j]) - self.gamma_on[s].dot(&xdot[i]);
+            }
+            *r = acc;
+        });
+    }
+}

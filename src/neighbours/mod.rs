@@ -1,1 +1,185 @@
-//! neighbours (in progress)
+//! Neighbour search for variable support radii.
+//!
+//! Two particles interact when their top-hat supports overlap, `|x_i − x_j| < h_i + h_j`.
+//! [`NeighbourSearch`] keeps a *candidate* list built with a Verlet skin
+//! (`|x_i − x_j| < h_i + h_j + skin`) by a per-level cell list ([`cell_list`]) and rebuilds it
+//! only when some particle has moved more than `skin/2` since the last build (LAMMPS
+//! `neighbor->decide()`); every step the exact list is filtered from the candidates.
+//! [`brute_force`] is the O(N²) reference the tests compare against, and [`kdtree`] wraps
+//! kiddo as a second, independent oracle.
+
+pub mod brute_force;
+pub mod cell_list;
+pub mod kdtree;
+
+use crate::math::Vec3;
+use rayon::prelude::*;
+
+/// Symmetric neighbour lists in CSR form: the neighbours of particle `i` are
+/// `index[ptr[i]..ptr[i+1]]`, sorted ascending; `mirror[s]` is the slot of the reverse entry
+/// (for slot `s` = (i → j), `mirror[s]` = (j → i)).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NeighbourCsr {
+    /// Row pointers, length n + 1.
+    pub ptr: Vec<u32>,
+    /// Neighbour indices.
+    pub index: Vec<u32>,
+    /// Slot of the reverse entry.
+    pub mirror: Vec<u32>,
+}
+
+impl NeighbourCsr {
+    /// Number of particles.
+    pub fn n(&self) -> usize {
+        self.ptr.len().saturating_sub(1)
+    }
+    /// Slot range of particle `i`.
+    #[inline]
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.ptr[i] as usize..self.ptr[i + 1] as usize
+    }
+    /// Number of unique pairs (each is stored twice).
+    pub fn pairs(&self) -> usize {
+        self.index.len() / 2
+    }
+    /// Fills `mirror` from `ptr` and `index` (binary search in the sorted rows).
+    pub fn compute_mirror(&mut self) {
+        let n = self.n();
+        self.mirror.resize(self.index.len(), 0);
+        let ptr = &self.ptr;
+        let index = &self.index;
+        let mirror = crate::par::SyncSlice::new(&mut self.mirror);
+        (0..n).into_par_iter().for_each(|i| {
+            for s in ptr[i] as usize..ptr[i + 1] as usize {
+                let j = index[s] as usize;
+                let row = &index[ptr[j] as usize..ptr[j + 1] as usize];
+                let k = row.binary_search(&(i as u32)).unwrap_or(usize::MAX);
+                // A missing reverse entry cannot happen for a symmetric criterion; mark it so a
+                // consistency check catches it rather than silently aliasing.
+                let m = if k == usize::MAX { u32::MAX } else { ptr[j] + k as u32 };
+                // SAFETY: slot s belongs to row i only; rows are processed by one task each.
+                unsafe { mirror.write(s, m) };
+            }
+        });
+    }
+    /// `true` when every slot has a valid reverse entry.
+    pub fn is_symmetric(&self) -> bool {
+        self.mirror.len() == self.index.len()
+            && self.mirror.iter().enumerate().all(|(s, &m)| {
+                (m as usize) < self.index.len() && self.mirror[m as usize] as usize == s
+            })
+    }
+}
+
+/// Result of [`NeighbourSearch::update`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RebuildKind {
+    /// The candidate list was rebuilt from the cell list.
+    Rebuilt,
+    /// The candidates were reused; only the exact list was filtered.
+    Filtered,
+}
+
+/// Skin-based neighbour search: owns the candidate list, the exact list and the reference
+/// positions of the last build.
+#[derive(Debug, Default)]
+pub struct NeighbourSearch {
+    /// Verlet skin (m): candidates are pairs closer than `h_i + h_j + skin`.
+    pub skin: f64,
+    candidates: NeighbourCsr,
+    exact: NeighbourCsr,
+    reference_positions: Vec<Vec3>,
+    grid: cell_list::CellList,
+    counts: Vec<u32>,
+    force_rebuild: bool,
+    /// Number of candidate rebuilds so far.
+    pub rebuilds: u64,
+}
+
+impl NeighbourSearch {
+    /// New search with the given skin (m).
+    pub fn new(skin: f64) -> Self {
+        NeighbourSearch { skin, force_rebuild: true, ..Default::default() }
+    }
+
+    /// Forces a rebuild at the next update (after removal or reordering: indices changed).
+    pub fn invalidate(&mut self) {
+        self.force_rebuild = true;
+    }
+
+    /// Brings the exact list up to date for `positions`/`radii`; rebuilds the candidates iff
+    /// the largest displacement since the last build exceeds `skin/2` (or after `invalidate`).
+    pub fn update(&mut self, positions: &[Vec3], radii: &[f64]) -> RebuildKind {
+        let n = positions.len();
+        let need = self.force_rebuild
+            || self.reference_positions.len() != n
+            || max_displacement(&self.reference_positions, positions) > 0.5 * self.skin;
+        let kind = if need {
+            self.grid.build(positions, radii, self.skin);
+            self.grid.pairs_within_into(positions, radii, self.skin, &mut self.counts, &mut self.candidates);
+            self.reference_positions.clear();
+            self.reference_positions.extend_from_slice(positions);
+            self.force_rebuild = false;
+            self.rebuilds += 1;
+            RebuildKind::Rebuilt
+        } else {
+            RebuildKind::Filtered
+        };
+        filter_exact(&self.candidates, positions, radii, &mut self.counts, &mut self.exact);
+        kind
+    }
+
+    /// Exact neighbour lists (`|x_i − x_j| < h_i + h_j`) of the last update.
+    pub fn exact(&self) -> &NeighbourCsr {
+        &self.exact
+    }
+
+    /// Particles whose centre lies within `radius` of `centre` (for contact), ascending.
+    pub fn query_ball_into(&self, positions: &[Vec3], centre: &Vec3, radius: f64, out: &mut Vec<u32>) {
+        self.grid.query_ball_into(positions, centre, radius, out);
+    }
+}
+
+/// Largest |x − x_ref| over all particles (exact max, order-independent).
+pub fn max_displacement(reference: &[Vec3], positions: &[Vec3]) -> f64 {
+    reference
+        .par_iter()
+        .zip(positions.par_iter())
+        .map(|(a, b)| (a - b).norm())
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Keeps the candidate entries with `|x_i − x_j| < h_i + h_j` (symmetric test, so the result is
+/// symmetric) and rebuilds `mirror`.
+pub fn filter_exact(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], counts: &mut Vec<u32>, out: &mut NeighbourCsr) {
+    let n = cand.n();
+    let keep = |i: usize, j: usize| (x[i] - x[j]).norm() < h[i] + h[j];
+    counts.clear();
+    counts.resize(n, 0);
+    counts.par_iter_mut().enumerate().for_each(|(i, c)| {
+        *c = cand.range(i).filter(|&s| keep(i, cand.index[s] as usize)).count() as u32;
+    });
+    out.ptr.clear();
+    out.ptr.reserve(n + 1);
+    out.ptr.push(0);
+    let mut acc = 0u32;
+    for &c in counts.iter() {
+        acc += c;
+        out.ptr.push(acc);
+    }
+    out.index.resize(acc as usize, 0);
+    let ptr = &out.ptr;
+    let idx = crate::par::SyncSlice::new(&mut out.index);
+    (0..n).into_par_iter().for_each(|i| {
+        let mut w = ptr[i] as usize;
+        for s in cand.range(i) {
+            let j = cand.index[s] as usize;
+            if keep(i, j) {
+                // SAFETY: row i owns slots ptr[i]..ptr[i+1].
+                unsafe { idx.write(w, j as u32) };
+                w += 1;
+            }
+        }
+    });
+    out.compute_mirror();
+}

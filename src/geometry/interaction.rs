@@ -1,0 +1,345 @@
+//! Exact interaction vectors of spherical top-hat kernels by the arc method (method.md §2.2).
+//!
+//! For every sphere `j` (centre `x_j`, radius `h_j`) the neighbours `k` that cut its surface
+//! make circles; crossings of circles split them into arcs; every arc separates two faces of
+//! constant coverage σ. Integrals of piecewise-constant functions over the faces are sums over
+//! arcs of (value on the cap side − value on the far side) × (an arc integral), so faces are
+//! never built:
+//!
+//! * vector area of an arc, `a_arc = ½∫ r × dr` (Stokes),
+//!   `½[ρ²Δθ a − tρ((sin θ₂ − sin θ₁) e₁ − (cos θ₂ − cos θ₁) e₂)]`;
+//! * scalar area of an arc through the 1-form `α = z·(p × dp)/(1 + p·z/h)` (dα = dS, singular
+//!   only at the "south pole" `−h z`, chosen far from every circle), integrated in closed form;
+//!   the face containing the south pole gets `4πh²` on top.
+//!
+//! With the jump rule `w_i w_j /(σ⁻σ⁺)` (method.md §1.3) this gives, per sphere `j`:
+//!
+//! * `Γ_ij = −∫_{∂B_j ∩ B_i} w_i w_j/(σ⁻σ⁺) n_j dS` for every neighbour `i`;
+//! * `S_ij = −∫_{∂B_j ∩ B_i} w_i w_j/(σ⁻σ⁺) dS` (scalar twin of Γ, for volumes);
+//! * `S_jj = ∫_{∂B_j} w_j/σ⁻ dS` (self term of the volume);
+//! * the free-surface vector `βᵇ_j = ∫_{∂B_j \ ∪B_k} n dS` and the free area `Aᵇ_j`.
+//!
+//! Volumes follow from the divergence theorem applied face by face (origin `x_i`):
+//! `V_i = ⅓[h_i S_ii + Σ_j (h_j S_ij + (x_j − x_i)·Γ_ij)]`, exact to round-off.
+
+use crate::math::Vec3;
+use std::f64::consts::PI;
+
+/// Numerical thresholds of the arc algorithm (dimensionless, relative to the sphere radius).
+#[derive(Clone, Copy, Debug)]
+pub struct ArcTolerances {
+    /// Circles whose crossing half-chord satisfies `γ² ≤ tangency · h²` are tangent: no crossing.
+    /// Default 1e-24 (γ ≈ 1e-12 h).
+    pub tangency: f64,
+    /// Arcs shorter than this angle (rad) are skipped: their area is below round-off and their
+    /// midpoint coverage is ambiguous at coincident crossings. Default 1e-12.
+    pub min_arc_angle: f64,
+}
+
+impl Default for ArcTolerances {
+    fn default() -> Self {
+        ArcTolerances { tangency: 1e-24, min_arc_angle: 1e-12 }
+    }
+}
+
+/// One circle cut on the surface of the sphere being processed.
+#[derive(Clone, Copy, Debug)]
+struct Circle {
+    /// Slot of the neighbour in the sphere's neighbour list.
+    slot: u32,
+    /// Unit axis a (from the sphere centre towards the neighbour).
+    axis: Vec3,
+    /// Plane offset t: the cap inside the neighbour is p·a > t.
+    t: f64,
+    /// Circle radius ρ = √(h² − t²).
+    rho: f64,
+    /// In-plane basis with e₁ × e₂ = a.
+    e1: Vec3,
+    e2: Vec3,
+    /// Weight w of the neighbour.
+    w: f64,
+}
+
+/// Per-thread scratch of the arc algorithm; capacity is kept between calls.
+#[derive(Default, Debug)]
+pub struct ArcScratch {
+    circles: Vec<Circle>,
+    full: Vec<(u32, f64)>,
+    /// Crossing angles per circle, flattened: (circle index, angle).
+    crossings: Vec<(u32, f64)>,
+    angles: Vec<f64>,
+    covered: Vec<u32>,
+}
+
+/// Result of one sphere, written into caller-provided slices aligned with its neighbour list.
+pub struct SphereOutput<'a> {
+    /// Γ_ij for each neighbour slot (i = neighbour), m².
+    pub gamma: &'a mut [Vec3],
+    /// S_ij for each neighbour slot, m².
+    pub scalar: &'a mut [f64],
+}
+
+/// Sums for the sphere itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SphereSelf {
+    /// `S_jj = ∫ w_j/σ⁻ dS` over the whole sphere, m².
+    pub self_scalar: f64,
+    /// Free-surface vector βᵇ_j, m².
+    pub boundary_vector: Vec3,
+    /// Free-surface area Aᵇ_j, m².
+    pub boundary_area: f64,
+    /// Number of arcs processed (cost diagnostic).
+    pub arcs: u32,
+}
+
+/// Fixed set of well-spread candidate pole directions (a Fibonacci sphere of 24 points).
+fn pole_candidates() -> [Vec3; 24] {
+    let mut out = [Vec3::zeros(); 24];
+    let golden = PI * (3.0 - 5f64.sqrt());
+    for (k, o) in out.iter_mut().enumerate() {
+        let z = 1.0 - (2.0 * k as f64 + 1.0) / 24.0;
+        let r = (1.0 - z * z).sqrt();
+        let phi = golden * k as f64 + 0.123;
+        *o = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+    }
+    out
+}
+
+/// Orthonormal e₁, e₂ with e₁ × e₂ = a.
+#[inline]
+fn basis(a: &Vec3) -> (Vec3, Vec3) {
+    let helper = if a.x.abs() < 0.6 { Vec3::x() } else if a.y.abs() < 0.6 { Vec3::y() } else { Vec3::z() };
+    let e1 = (helper - a * a.dot(&helper)).normalize();
+    let e2 = a.cross(&e1);
+    (e1, e2)
+}
+
+/// Continuous branch of `atan2(m sin x, cos x)` for `x ∈ [−π/2, 3π/2)`.
+#[inline]
+fn unwrapped_half_angle(m: f64, x: f64) -> f64 {
+    let v = (m * x.sin()).atan2(x.cos());
+    if x > 0.5 * PI && v < 0.0 {
+        v + 2.0 * PI
+    } else {
+        v
+    }
+}
+
+/// Scalar-area integral ∫α of an arc θ ∈ [θ₁, θ₂] of circle `c` on a sphere of radius `h`,
+/// with pole direction `z`: `∫ (ρ²(z·a) − tρ z·r̂)/(1 + (t z·a + ρ z·r̂)/h) dθ`, which reduces
+/// to `−t h Δθ + h(h z·a + t) ∫ dψ/(D + N cos ψ)` with `D = 1 + t z·a/h`, `N = ρ|z_⊥|/h`.
+#[inline]
+fn arc_scalar_area(c: &Circle, h: f64, z: &Vec3, th1: f64, th2: f64) -> f64 {
+    let za = z.dot(&c.axis);
+    let ca = z.dot(&c.e1);
+    let cb = z.dot(&c.e2);
+    let wn = (ca * ca + cb * cb).sqrt();
+    let phi0 = cb.atan2(ca);
+    let d = 1.0 + c.t * za / h;
+    let n = c.rho * wn / h;
+    let k = ((d - n) * (d + n)).sqrt();
+    let m = ((d - n) / (d + n)).sqrt();
+    // ψ₁ reduced to [−π, π), ψ₂ = ψ₁ + Δθ < 3π, so x = ψ/2 ∈ [−π/2, 3π/2).
+    let mut psi1 = th1 - phi0;
+    psi1 -= 2.0 * PI * ((psi1 + PI) / (2.0 * PI)).floor();
+    let psi2 = psi1 + (th2 - th1);
+    let integral = 2.0 / k * (unwrapped_half_angle(m, 0.5 * psi2) - unwrapped_half_angle(m, 0.5 * psi1));
+    -c.t * h * (th2 - th1) + h * (h * za + c.t) * integral
+}
+
+/// Vector area ½∫ r × dr of an arc θ ∈ [θ₁, θ₂] (origin at the sphere centre).
+#[inline]
+fn arc_vector_area(c: &Circle, th1: f64, th2: f64) -> Vec3 {
+    let (s1, c1) = th1.sin_cos();
+    let (s2, c2) = th2.sin_cos();
+    (c.axis * (c.rho * c.rho * (th2 - th1)) - (c.e1 * (s2 - s1) - c.e2 * (c2 - c1)) * (c.t * c.rho)) * 0.5
+}
+
+/// Processes sphere `j`: `centre`, `radius`, weight `wj`; its neighbours are given by
+/// `nbr_pos`, `nbr_radius`, `nbr_weight` (all with `|x_k − x_j| < h_j + h_k`, `k ≠ j`).
+/// Writes Γ_kj and S_kj for each neighbour slot into `out` (overwritten) and returns the self sums.
+#[allow(clippy::too_many_arguments)]
+pub fn process_sphere(
+    centre: &Vec3,
+    radius: f64,
+    wj: f64,
+    nbr_pos: impl Iterator<Item = Vec3>,
+    nbr_radius: impl Iterator<Item = f64>,
+    nbr_weight: impl Iterator<Item = f64>,
+    tol: &ArcTolerances,
+    scratch: &mut ArcScratch,
+    out: SphereOutput<'_>,
+) -> SphereSelf {
+    let h = radius;
+    let h2 = h * h;
+    scratch.circles.clear();
+    scratch.full.clear();
+    scratch.crossings.clear();
+    for g in out.gamma.iter_mut() {
+        *g = Vec3::zeros();
+    }
+    for s in out.scalar.iter_mut() {
+        *s = 0.0;
+    }
+    let mut s_full = 0.0;
+    for (slot, ((xk, hk), wk)) in nbr_pos.zip(nbr_radius).zip(nbr_weight).enumerate() {
+        if wk == 0.0 {
+            continue;
+        }
+        let dvec = xk - centre;
+        let d = dvec.norm();
+        if d + h <= hk {
+            scratch.full.push((slot as u32, wk));
+            s_full += wk;
+            continue;
+        }
+        if d + hk <= h || d == 0.0 {
+            continue;
+        }
+        let axis = dvec / d;
+        let t = (d * d + h2 - hk * hk) / (2.0 * d);
+        let rho = (h2 - t * t).max(0.0).sqrt();
+        let (e1, e2) = basis(&axis);
+        scratch.circles.push(Circle { slot: slot as u32, axis, t, rho, e1, e2, w: wk });
+    }
+    let nc = scratch.circles.len();
+    // Crossings of every pair of circles.
+    for ka in 0..nc {
+        for la in (ka + 1)..nc {
+            let ck = &scratch.circles[ka];
+            let cl = &scratch.circles[la];
+            let cosang = ck.axis.dot(&cl.axis);
+            let cross = ck.axis.cross(&cl.axis);
+            let s2 = cross.norm_squared();
+            if s2 <= 1e-28 {
+                continue; // parallel planes: nested or disjoint circles, no crossing
+            }
+            let inv = 1.0 / (1.0 - cosang * cosang);
+            let alpha = (ck.t - cosang * cl.t) * inv;
+            let beta = (cl.t - cosang * ck.t) * inv;
+            let q = ck.axis * alpha + cl.axis * beta;
+            let gamma2 = (h2 - q.norm_squared()) / s2;
+            if gamma2 * s2 <= tol.tangency * h2 {
+                continue; // disjoint or tangent
+            }
+            let g = gamma2.sqrt();
+            for sign in [1.0, -1.0] {
+                let p = q + cross * (sign * g);
+                for (ci, c) in [(ka, ck), (la, cl)] {
+                    let r = p - c.axis * c.t;
+                    let ang = r.dot(&c.e2).atan2(r.dot(&c.e1));
+                    scratch.crossings.push((ci as u32, ang));
+                }
+            }
+        }
+    }
+    scratch.crossings.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+
+    // Pole: the candidate direction whose south pole −h z is farthest (in angle) from every circle.
+    let mut z = Vec3::z();
+    {
+        let mut best = -1.0;
+        for cand in pole_candidates() {
+            let q = -cand;
+            let mut worst = f64::INFINITY;
+            for c in &scratch.circles {
+                let ang_q = q.dot(&c.axis).clamp(-1.0, 1.0).acos();
+                let ang_c = (c.t / h).clamp(-1.0, 1.0).acos();
+                worst = worst.min((ang_q - ang_c).abs());
+            }
+            if worst > best {
+                best = worst;
+                z = cand;
+            }
+        }
+    }
+
+    let mut res = SphereSelf::default();
+    // Γ and S of full covers differ only by their weight w_i: accumulate per unit weight.
+    let mut full_gamma_unit = Vec3::zeros();
+    let mut full_scalar_unit = 0.0;
+    let mut cursor = 0usize;
+    for ka in 0..nc {
+        // This circle's sorted crossing angles.
+        scratch.angles.clear();
+        while cursor < scratch.crossings.len() && scratch.crossings[cursor].0 as usize == ka {
+            scratch.angles.push(scratch.crossings[cursor].1);
+            cursor += 1;
+        }
+        let nang = scratch.angles.len();
+        let narcs = if nang == 0 { 1 } else { nang };
+        let ck = scratch.circles[ka];
+        for ai in 0..narcs {
+            let (th1, th2) = if nang == 0 {
+                (0.0, 2.0 * PI)
+            } else if ai + 1 < nang {
+                (scratch.angles[ai], scratch.angles[ai + 1])
+            } else {
+                (scratch.angles[nang - 1], scratch.angles[0] + 2.0 * PI)
+            };
+            if th2 - th1 < tol.min_arc_angle {
+                continue;
+            }
+            res.arcs += 1;
+            let thm = 0.5 * (th1 + th2);
+            let p = ck.axis * ck.t + (ck.e1 * thm.cos() + ck.e2 * thm.sin()) * ck.rho;
+            // Coverage of the arc midpoint by the other circles (full covers are in s_full).
+            scratch.covered.clear();
+            let mut s0 = s_full;
+            for (la, cl) in scratch.circles.iter().enumerate() {
+                if la != ka && p.dot(&cl.axis) > cl.t {
+                    scratch.covered.push(la as u32);
+                    s0 += cl.w;
+                }
+            }
+            let va = arc_vector_area(&ck, th1, th2);
+            let sa = arc_scalar_area(&ck, h, &z, th1, th2);
+            // σ⁻σ⁺ on the cap side (inside B_k) and on the far side.
+            let f_in = 1.0 / ((s0 + ck.w + wj) * (s0 + ck.w));
+            let f_out = if s0 > 0.0 { 1.0 / ((s0 + wj) * s0) } else { 0.0 };
+            let diff = wj * (f_in - f_out);
+            for &la in scratch.covered.iter() {
+                let cl = &scratch.circles[la as usize];
+                out.gamma[cl.slot as usize] -= va * (cl.w * diff);
+                out.scalar[cl.slot as usize] -= sa * (cl.w * diff);
+            }
+            full_gamma_unit -= va * diff;
+            full_scalar_unit -= sa * diff;
+            let fk = ck.w * wj * f_in;
+            out.gamma[ck.slot as usize] -= va * fk;
+            out.scalar[ck.slot as usize] -= sa * fk;
+            res.self_scalar += wj * (1.0 / (s0 + ck.w + wj) - 1.0 / (s0 + wj)) * sa;
+            if s0 == 0.0 {
+                res.boundary_vector -= va;
+                res.boundary_area -= sa;
+            }
+        }
+    }
+    // The face that contains the south pole −h z gets the 4πh² of the 1-form's singularity.
+    let q = -z * h;
+    let mut s_pole = s_full;
+    scratch.covered.clear();
+    for (la, cl) in scratch.circles.iter().enumerate() {
+        if q.dot(&cl.axis) > cl.t {
+            scratch.covered.push(la as u32);
+            s_pole += cl.w;
+        }
+    }
+    let area = 4.0 * PI * h2;
+    res.self_scalar += wj / (s_pole + wj) * area;
+    if s_pole == 0.0 {
+        res.boundary_area += area;
+    } else {
+        let g_unit = -wj / ((s_pole + wj) * s_pole) * area;
+        for &la in scratch.covered.iter() {
+            let cl = &scratch.circles[la as usize];
+            out.scalar[cl.slot as usize] += cl.w * g_unit;
+        }
+        full_scalar_unit += g_unit;
+    }
+    for &(slot, wi) in scratch.full.iter() {
+        out.gamma[slot as usize] += full_gamma_unit * wi;
+        out.scalar[slot as usize] += full_scalar_unit * wi;
+    }
+    res
+}
