@@ -230,7 +230,7 @@ fn volume_rate_matches_finite_difference_of_exact_volumes() {
     let (g, nb, _) = solve(&x0, &h);
     let mut rate = Vec::new();
     g.volume_rate_into(&xdot, &nb, &mut rate);
-    let eps = 1e-6;
+    let eps: f64 = std::env::var("FD_EPS").ok().and_then(|v| v.parse().ok()).unwrap_or(1e-6);
     let shifted = |s: f64| -> Vec<f64> {
         let x: Vec<Vec3> = x0.iter().zip(&xdot).map(|(p, u)| p + u * s).collect();
         solve(&x, &h).2

@@ -60,14 +60,32 @@ struct Circle {
     w: f64,
 }
 
+/// Per-circle constants of the scalar-area antiderivative (see [`arc_scalar_area`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct AreaConsts {
+    cos_phi0: f64,
+    sin_phi0: f64,
+    /// m = √((D − N)/(D + N)).
+    m: f64,
+    /// −t h (coefficient of Δθ).
+    lin: f64,
+    /// h (h z·a + t) · 2/√(D² − N²) (coefficient of ΔG).
+    coef: f64,
+}
+
 /// Per-thread scratch of the arc algorithm; capacity is kept between calls.
 #[derive(Default, Debug)]
 pub struct ArcScratch {
     circles: Vec<Circle>,
     full: Vec<(u32, f64)>,
-    /// Crossing angles per circle, flattened: (circle index, angle).
-    crossings: Vec<(u32, f64)>,
-    angles: Vec<f64>,
+    /// Crossing points per circle, flattened: (circle index, θ, cos θ, sin θ).
+    crossings: Vec<(u32, f64, f64, f64)>,
+    consts: Vec<AreaConsts>,
+    /// SoA copies of the circles' axes and offsets for the vectorisable coverage test.
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    az: Vec<f64>,
+    at: Vec<f64>,
     covered: Vec<u32>,
 }
 
@@ -125,34 +143,56 @@ fn unwrapped_half_angle(m: f64, x: f64) -> f64 {
     }
 }
 
-/// Scalar-area integral ∫α of an arc θ ∈ [θ₁, θ₂] of circle `c` on a sphere of radius `h`,
-/// with pole direction `z`: `∫ (ρ²(z·a) − tρ z·r̂)/(1 + (t z·a + ρ z·r̂)/h) dθ`, which reduces
-/// to `−t h Δθ + h(h z·a + t) ∫ dψ/(D + N cos ψ)` with `D = 1 + t z·a/h`, `N = ρ|z_⊥|/h`.
-#[inline]
-fn arc_scalar_area(c: &Circle, h: f64, z: &Vec3, th1: f64, th2: f64) -> f64 {
+/// Constants of the scalar-area integral of circle `c` on a sphere of radius `h` with pole `z`.
+///
+/// `∫α = ∫ (ρ²(z·a) − tρ z·r̂)/(1 + (t z·a + ρ z·r̂)/h) dθ`, which reduces to
+/// `−t h Δθ + h(h z·a + t) ∫ dψ/(D + N cos ψ)` with `D = 1 + t z·a/h`, `N = ρ|z_⊥|/h`,
+/// `ψ = θ − φ₀`, and `∫ dψ/(D + N cos ψ) = (2/√(D² − N²)) G(ψ)`,
+/// `G(ψ) = atan(m tan(ψ/2))` continued continuously, `m = √((D − N)/(D + N))`.
+fn area_consts(c: &Circle, h: f64, z: &Vec3) -> AreaConsts {
     let za = z.dot(&c.axis);
     let ca = z.dot(&c.e1);
     let cb = z.dot(&c.e2);
     let wn = (ca * ca + cb * cb).sqrt();
-    let phi0 = cb.atan2(ca);
+    let (cos_phi0, sin_phi0) = if wn > 0.0 { (ca / wn, cb / wn) } else { (1.0, 0.0) };
     let d = 1.0 + c.t * za / h;
     let n = c.rho * wn / h;
     let k = ((d - n) * (d + n)).sqrt();
-    let m = ((d - n) / (d + n)).sqrt();
-    // ψ₁ reduced to [−π, π), ψ₂ = ψ₁ + Δθ < 3π, so x = ψ/2 ∈ [−π/2, 3π/2).
-    let mut psi1 = th1 - phi0;
-    psi1 -= 2.0 * PI * ((psi1 + PI) / (2.0 * PI)).floor();
-    let psi2 = psi1 + (th2 - th1);
-    let integral = 2.0 / k * (unwrapped_half_angle(m, 0.5 * psi2) - unwrapped_half_angle(m, 0.5 * psi1));
-    -c.t * h * (th2 - th1) + h * (h * za + c.t) * integral
+    AreaConsts { cos_phi0, sin_phi0, m: ((d - n) / (d + n)).sqrt(), lin: -c.t * h, coef: h * (h * za + c.t) * 2.0 / k }
+}
+
+/// `G(ψ) = atan2(m sin(ψ/2), cos(ψ/2))`, continuous for `ψ ∈ [−π, 3π)`. Evaluated from ψ itself:
+/// G is well conditioned in ψ (dG/dψ ≤ 1/(2m)), whereas the (cos ψ, sin ψ) form loses
+/// digits near ψ = ±π.
+#[inline]
+fn g_of(psi: f64, m: f64) -> f64 {
+    let (sx, cx) = (0.5 * psi).sin_cos();
+    let v = (m * sx).atan2(cx);
+    if psi > PI && v < 0.0 {
+        v + 2.0 * PI
+    } else {
+        v
+    }
+}
+
+/// Scalar-area integral ∫α of the arc from (θ₁, cos θ₁, sin θ₁) to (θ₂, …) of a circle.
+#[inline]
+fn arc_scalar_area(k: &AreaConsts, th1: (f64, f64, f64), th2: (f64, f64, f64)) -> f64 {
+    let dth = th2.0 - th1.0;
+    // ψ₁ = θ₁ − φ₀ reduced to [−π, π]; ψ₂ = ψ₁ + Δθ ≤ 3π.
+    let c1 = th1.1 * k.cos_phi0 + th1.2 * k.sin_phi0;
+    let s1 = th1.2 * k.cos_phi0 - th1.1 * k.sin_phi0;
+    let psi1 = s1.atan2(c1);
+    let psi2 = psi1 + dth;
+    k.lin * dth + k.coef * (g_of(psi2, k.m) - g_of(psi1, k.m))
 }
 
 /// Vector area ½∫ r × dr of an arc θ ∈ [θ₁, θ₂] (origin at the sphere centre).
 #[inline]
-fn arc_vector_area(c: &Circle, th1: f64, th2: f64) -> Vec3 {
-    let (s1, c1) = th1.sin_cos();
-    let (s2, c2) = th2.sin_cos();
-    (c.axis * (c.rho * c.rho * (th2 - th1)) - (c.e1 * (s2 - s1) - c.e2 * (c2 - c1)) * (c.t * c.rho)) * 0.5
+fn arc_vector_area(c: &Circle, th1: (f64, f64, f64), th2: (f64, f64, f64)) -> Vec3 {
+    let (c1, s1) = (th1.1, th1.2);
+    let (c2, s2) = (th2.1, th2.2);
+    (c.axis * (c.rho * c.rho * (th2.0 - th1.0)) - (c.e1 * (s2 - s1) - c.e2 * (c2 - c1)) * (c.t * c.rho)) * 0.5
 }
 
 /// Processes sphere `j`: `centre`, `radius`, weight `wj`; its neighbours are given by
@@ -227,8 +267,8 @@ pub fn process_sphere(
                 let p = q + cross * (sign * g);
                 for (ci, c) in [(ka, ck), (la, cl)] {
                     let r = p - c.axis * c.t;
-                    let ang = r.dot(&c.e2).atan2(r.dot(&c.e1));
-                    scratch.crossings.push((ci as u32, ang));
+                    let (cs, sn) = (r.dot(&c.e1) / c.rho, r.dot(&c.e2) / c.rho);
+                    scratch.crossings.push((ci as u32, sn.atan2(cs), cs, sn));
                 }
             }
         }
@@ -242,10 +282,9 @@ pub fn process_sphere(
         for cand in pole_candidates() {
             let q = -cand;
             let mut worst = f64::INFINITY;
+            // Distance of q from each circle's plane (a monotone proxy of the angular distance).
             for c in &scratch.circles {
-                let ang_q = q.dot(&c.axis).clamp(-1.0, 1.0).acos();
-                let ang_c = (c.t / h).clamp(-1.0, 1.0).acos();
-                worst = worst.min((ang_q - ang_c).abs());
+                worst = worst.min((q.dot(&c.axis) * h - c.t).abs());
             }
             if worst > best {
                 best = worst;
@@ -258,42 +297,68 @@ pub fn process_sphere(
     // Γ and S of full covers differ only by their weight w_i: accumulate per unit weight.
     let mut full_gamma_unit = Vec3::zeros();
     let mut full_scalar_unit = 0.0;
+    // Per-circle constants and SoA copies for the coverage test.
+    scratch.consts.clear();
+    scratch.ax.clear();
+    scratch.ay.clear();
+    scratch.az.clear();
+    scratch.at.clear();
+    for c in &scratch.circles {
+        scratch.consts.push(area_consts(c, h, &z));
+        scratch.ax.push(c.axis.x);
+        scratch.ay.push(c.axis.y);
+        scratch.az.push(c.axis.z);
+        scratch.at.push(c.t);
+    }
     let mut cursor = 0usize;
     for ka in 0..nc {
-        // This circle's sorted crossing angles.
-        scratch.angles.clear();
+        let first = cursor;
         while cursor < scratch.crossings.len() && scratch.crossings[cursor].0 as usize == ka {
-            scratch.angles.push(scratch.crossings[cursor].1);
             cursor += 1;
         }
-        let nang = scratch.angles.len();
-        let narcs = if nang == 0 { 1 } else { nang };
+        let nang = cursor - first;
+        let narcs = nang.max(1);
         let ck = scratch.circles[ka];
+        let kc = scratch.consts[ka];
         for ai in 0..narcs {
-            let (th1, th2) = if nang == 0 {
-                (0.0, 2.0 * PI)
-            } else if ai + 1 < nang {
-                (scratch.angles[ai], scratch.angles[ai + 1])
+            let (e1, e2) = if nang == 0 {
+                ((0.0, 1.0, 0.0), (2.0 * PI, 1.0, 0.0))
             } else {
-                (scratch.angles[nang - 1], scratch.angles[0] + 2.0 * PI)
+                let a = scratch.crossings[first + ai];
+                let b = scratch.crossings[first + (ai + 1) % nang];
+                let th2 = if ai + 1 < nang { b.1 } else { b.1 + 2.0 * PI };
+                ((a.1, a.2, a.3), (th2, b.2, b.3))
             };
-            if th2 - th1 < tol.min_arc_angle {
+            let dth = e2.0 - e1.0;
+            if dth < tol.min_arc_angle {
                 continue;
             }
             res.arcs += 1;
-            let thm = 0.5 * (th1 + th2);
-            let p = ck.axis * ck.t + (ck.e1 * thm.cos() + ck.e2 * thm.sin()) * ck.rho;
+            // Arc midpoint direction: bisector of the end directions (sign flipped past π).
+            let (mut mc, mut ms) = (e1.1 + e2.1, e1.2 + e2.2);
+            let norm = (mc * mc + ms * ms).sqrt();
+            if norm > 1e-6 {
+                let sg = if dth > PI { -1.0 } else { 1.0 };
+                mc *= sg / norm;
+                ms *= sg / norm;
+            } else {
+                let (sn, cs) = (0.5 * (e1.0 + e2.0)).sin_cos();
+                mc = cs;
+                ms = sn;
+            }
+            let p = ck.axis * ck.t + (ck.e1 * mc + ck.e2 * ms) * ck.rho;
             // Coverage of the arc midpoint by the other circles (full covers are in s_full).
             scratch.covered.clear();
             let mut s0 = s_full;
-            for (la, cl) in scratch.circles.iter().enumerate() {
-                if la != ka && p.dot(&cl.axis) > cl.t {
+            for la in 0..nc {
+                let dotp = p.x * scratch.ax[la] + p.y * scratch.ay[la] + p.z * scratch.az[la];
+                if dotp > scratch.at[la] && la != ka {
                     scratch.covered.push(la as u32);
-                    s0 += cl.w;
+                    s0 += scratch.circles[la].w;
                 }
             }
-            let va = arc_vector_area(&ck, th1, th2);
-            let sa = arc_scalar_area(&ck, h, &z, th1, th2);
+            let va = arc_vector_area(&ck, e1, e2);
+            let sa = arc_scalar_area(&kc, e1, e2);
             // σ⁻σ⁺ on the cap side (inside B_k) and on the far side.
             let f_in = 1.0 / ((s0 + ck.w + wj) * (s0 + ck.w));
             let f_out = if s0 > 0.0 { 1.0 / ((s0 + wj) * s0) } else { 0.0 };
