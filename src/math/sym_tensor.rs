@@ -98,7 +98,7 @@ impl SymTensor3 {
     pub fn jaumann_increment(&self, w: &Mat3, dt: f64) -> Self {
         let s = self.to_matrix();
         let ws = w * s;
-        let r = ws - ws.transpose(); // W s − s W = W s + (W s)ᵀ·(−1) since (W s)ᵀ = s Wᵀ = −s W
+        let r = ws + ws.transpose(); // W s − s W = W s + (W s)ᵀ, since (W s)ᵀ = s Wᵀ = −s W
         self.add(&SymTensor3::sym_of(&r).scale(dt))
     }
 
