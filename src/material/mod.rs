@@ -1,1 +1,270 @@
-//! material (in progress)
+//! Constitutive models of the target: linear EOS, hypo-elastic Jaumann update, radial
+//! return with the study's three strength models, and damage.
+//!
+//! Two levels (`architecture.md` B3.2): [`Constitutive`] is what the solver calls, one
+//! material point and one step, no side effects; [`FlowStress`] and [`DamageModel`] are what
+//! a new model implements. The update itself is written once, in [`Material::update`].
+//!
+//! Source of the models and the Ti-6Al-4V data: Leguizamón, Jahanbakhsh, Maertens, Vessaz,
+//! Alimirzazadeh, Avellan, "Impact erosion prediction using the finite volume particle
+//! method with improved constitutive models", IOP Conf. Ser. Earth Environ. Sci. 49 (2016)
+//! 122010, Tables 1–2 (`method.md` §0, §4).
+//!
+//! Sign conventions: pressure p positive in compression, total Cauchy stress σ = s − p I;
+//! triaxiality η = p/σ_vm (the study's). Units SI throughout.
+
+pub mod damage;
+pub mod elastic;
+pub mod eos;
+pub mod library;
+pub mod return_map;
+pub mod strength;
+
+pub use damage::{Damage, DamageModel, JohnsonCookDamage, TriaxialityConvention};
+pub use elastic::Elastic;
+pub use library::{embedded_material, load_material, load_material_str};
+pub use return_map::ReturnMapTolerance;
+pub use strength::{CowperSymonds, FlowStress, JohnsonCook, LinearHardening, StrainRateMeasure, Strength};
+
+use crate::math::{Mat3, SymTensor3};
+use crate::particles::PlasticState;
+
+/// Kinematics of one material point over one step (inputs only).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointInput {
+    /// Time step Δt (s), finite and > 0.
+    pub dt: f64,
+    /// Density ρ at t + Δt (kg/m³), from continuity.
+    pub density: f64,
+    /// Rate of deformation D = sym(L) (1/s).
+    pub strain_rate: SymTensor3,
+    /// Spin W = skew(L) = ½(L − Lᵀ) (1/s), for the Jaumann rotation of s.
+    pub spin: Mat3,
+}
+
+/// Result of one material-point update; the caller writes it back into the particles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointUpdate {
+    /// Pressure p = a²(ρ − ρ₀) at t + Δt (Pa), positive in compression.
+    pub pressure: f64,
+    /// Deviatoric Cauchy stress s at t + Δt (Pa).
+    pub stress_dev: SymTensor3,
+    /// Equivalent plastic strain increment Δε̄ᵖ ≥ 0 (–).
+    pub d_eqps: f64,
+    /// Damage increment ΔD = Δε̄ᵖ/ε_f(η, Δε̄ᵖ/Δt) ≥ 0 (–).
+    pub d_damage: f64,
+    /// Flow stress σ_y at the end of the step (Pa): σ_y(ε̄ᵖ + Δε̄ᵖ, Δε̄ᵖ/Δt) after a plastic
+    /// step, σ_y(ε̄ᵖ, 0) after an elastic one.
+    pub flow_stress: f64,
+    /// Plastic work density increment Δwᵖ = σ_y,end Δε̄ᵖ (J/m³), with σ_y at the converged
+    /// state: for the backward-Euler radial return this equals s_{n+1} : Δεᵖ exactly
+    /// (Δεᵖ = (3/2) Δε̄ᵖ s_{n+1}/σ_y). Always ≥ 0.
+    pub d_plastic_work: f64,
+    /// Triaxiality η = p/σ_vm at t + Δt (–, pressure positive in compression), guarded by
+    /// [`damage::triaxiality`].
+    pub triaxiality: f64,
+    /// Return-map iterations (0 = elastic step), saturating at 255.
+    pub return_map_iterations: u8,
+}
+
+/// Why a material-point update failed.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum ConstitutiveError {
+    /// The radial return hit its iteration cap.
+    #[error("radial return did not converge in {iterations} iterations (residual {residual} Pa)")]
+    ReturnMapDidNotConverge {
+        /// Last residual g(Δε̄ᵖ) (Pa).
+        residual: f64,
+        /// Iterations performed.
+        iterations: u32,
+    },
+    /// An input or a computed quantity is not a finite number (or Δt ≤ 0).
+    #[error("non-finite {what}")]
+    NonFinite {
+        /// Which quantity.
+        what: &'static str,
+    },
+}
+
+/// What the solver calls for one material point and one step.
+pub trait Constitutive: Send + Sync + core::fmt::Debug {
+    /// Advances one material point by one step; `stress_dev` and `state` are at t.
+    fn update(&self, input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<PointUpdate, ConstitutiveError>;
+    /// Longitudinal wave speed for the CFL limit, `c_L = √((K + 4G/3)/ρ)` (m/s), ρ in kg/m³.
+    fn wave_speed(&self, density: f64) -> f64;
+    /// `"johnson-cook"`, `"cowper-symonds"` or `"linear-hardening"`.
+    fn model_name(&self) -> &'static str;
+}
+
+/// The strength model a case selects (`target.model`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelName {
+    /// `"linear-hardening"`.
+    LinearHardening,
+    /// `"cowper-symonds"`.
+    CowperSymonds,
+    /// `"johnson-cook"`.
+    JohnsonCook,
+}
+
+impl ModelName {
+    /// Every model, in the study's order.
+    pub const ALL: [ModelName; 3] = [ModelName::LinearHardening, ModelName::CowperSymonds, ModelName::JohnsonCook];
+
+    /// Kebab-case name, as in case and material files (also the material-file table name).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ModelName::LinearHardening => "linear-hardening",
+            ModelName::CowperSymonds => "cowper-symonds",
+            ModelName::JohnsonCook => "johnson-cook",
+        }
+    }
+}
+
+impl core::fmt::Display for ModelName {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One target material with its chosen strength and damage model.
+#[derive(Clone, Debug)]
+pub struct Material {
+    /// Display name (e.g. `"Ti-6Al-4V"`).
+    pub name: String,
+    /// Reference density ρ₀ (kg/m³).
+    pub density0: f64,
+    /// Elastic constants.
+    pub elastic: Elastic,
+    /// Flow-stress model.
+    pub strength: Strength,
+    /// Failure-strain model.
+    pub damage: Damage,
+    /// Stopping rule of the return map.
+    pub tolerance: ReturnMapTolerance,
+}
+
+impl Material {
+    /// Shear modulus `G = E/(2(1 + ν))` (Pa).
+    #[inline]
+    pub fn shear_modulus(&self) -> f64 {
+        self.elastic.shear_modulus()
+    }
+
+    /// Bulk modulus `K = E/(3(1 − 2ν))` (Pa).
+    #[inline]
+    pub fn bulk_modulus(&self) -> f64 {
+        self.elastic.bulk_modulus()
+    }
+
+    /// Bulk sound speed of the EOS, `a = √(K/ρ₀) = √(E/(3ρ₀(1 − 2ν)))` (m/s); 4876 m/s for
+    /// Table 2.
+    #[inline]
+    pub fn bulk_sound_speed(&self) -> f64 {
+        (self.bulk_modulus() / self.density0).sqrt()
+    }
+
+    /// Longitudinal (uniaxial-strain) wave speed at ρ₀, `c_L = √((K + 4G/3)/ρ₀)` (m/s).
+    #[inline]
+    pub fn longitudinal_wave_speed(&self) -> f64 {
+        (self.elastic.p_wave_modulus() / self.density0).sqrt()
+    }
+
+    /// Shear wave speed at ρ₀, `c_S = √(G/ρ₀)` (m/s).
+    #[inline]
+    pub fn shear_wave_speed(&self) -> f64 {
+        (self.shear_modulus() / self.density0).sqrt()
+    }
+
+    /// Pressure of the study's EOS, `p = a²(ρ − ρ₀)` with a² = K/ρ₀ (Pa), ρ in kg/m³.
+    #[inline]
+    pub fn pressure(&self, density: f64) -> f64 {
+        eos::linear_pressure(density, self.density0, self.bulk_modulus() / self.density0)
+    }
+
+    /// Jaumann trial stress `sᵗʳ = s + Δt(W s − s W) + 2G Δt dev(D)` (Pa).
+    #[inline]
+    pub fn trial_stress(&self, input: &PointInput, stress_dev: &SymTensor3) -> SymTensor3 {
+        let s_rot = stress_dev.jaumann_increment(&input.spin, input.dt);
+        s_rot.add(&input.strain_rate.dev().scale(2.0 * self.shear_modulus() * input.dt))
+    }
+}
+
+fn check_inputs(input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<(), ConstitutiveError> {
+    if !(input.dt.is_finite() && input.dt > 0.0) {
+        return Err(ConstitutiveError::NonFinite { what: "time step (must be finite and > 0)" });
+    }
+    if !input.density.is_finite() {
+        return Err(ConstitutiveError::NonFinite { what: "density" });
+    }
+    if !input.strain_rate.is_finite() {
+        return Err(ConstitutiveError::NonFinite { what: "strain rate" });
+    }
+    if !input.spin.iter().all(|v| v.is_finite()) {
+        return Err(ConstitutiveError::NonFinite { what: "spin" });
+    }
+    if !stress_dev.is_finite() {
+        return Err(ConstitutiveError::NonFinite { what: "deviatoric stress" });
+    }
+    if !state.eqps.is_finite() {
+        return Err(ConstitutiveError::NonFinite { what: "equivalent plastic strain" });
+    }
+    Ok(())
+}
+
+impl Constitutive for Material {
+    /// One step, in order (`architecture.md` B3.2):
+    /// 1. p = a²(ρ − ρ₀);
+    /// 2–3. sᵗʳ = s + Δt(Ws − sW) + 2GΔt dev(D);
+    /// 4. elastic if σ̄ᵗʳ = √(3/2)‖sᵗʳ‖ ≤ σ_y(ε̄ᵖ, 0);
+    /// 5. otherwise Δε̄ᵖ from [`return_map::radial_return`], s = sᵗʳ σ_y/σ̄ᵗʳ;
+    /// 6. η = p/σ_vm (guarded), ΔD = Δε̄ᵖ/ε_f(η, Δε̄ᵖ/Δt), Δwᵖ = σ_y Δε̄ᵖ.
+    fn update(&self, input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<PointUpdate, ConstitutiveError> {
+        check_inputs(input, stress_dev, state)?;
+        let g = self.shear_modulus();
+        let pressure = self.pressure(input.density);
+        let s_trial = self.trial_stress(input, stress_dev);
+        let trial_eq = (1.5f64).sqrt() * s_trial.norm();
+        let sy0 = self.strength.flow_stress(state.eqps, 0.0);
+        let out = if trial_eq <= sy0 {
+            PointUpdate {
+                pressure,
+                stress_dev: s_trial,
+                d_eqps: 0.0,
+                d_damage: 0.0,
+                flow_stress: sy0,
+                d_plastic_work: 0.0,
+                triaxiality: damage::triaxiality(pressure, s_trial.von_mises(), g),
+                return_map_iterations: 0,
+            }
+        } else {
+            let sol = return_map::radial_return(&self.strength, trial_eq, state.eqps, g, input.dt, &self.tolerance)?;
+            let s_new = s_trial.scale(sol.flow_stress / trial_eq);
+            let eta = damage::triaxiality(pressure, s_new.von_mises(), g);
+            let eps_f = self.damage.failure_strain(eta, sol.d_eqps / input.dt);
+            PointUpdate {
+                pressure,
+                stress_dev: s_new,
+                d_eqps: sol.d_eqps,
+                d_damage: sol.d_eqps / eps_f,
+                flow_stress: sol.flow_stress,
+                d_plastic_work: sol.flow_stress * sol.d_eqps,
+                triaxiality: eta,
+                return_map_iterations: u8::try_from(sol.iterations).unwrap_or(u8::MAX),
+            }
+        };
+        if !(out.pressure.is_finite() && out.stress_dev.is_finite() && out.d_damage.is_finite() && out.d_plastic_work.is_finite()) {
+            return Err(ConstitutiveError::NonFinite { what: "updated stress, damage or plastic work" });
+        }
+        Ok(out)
+    }
+
+    fn wave_speed(&self, density: f64) -> f64 {
+        (self.elastic.p_wave_modulus() / density).sqrt()
+    }
+
+    fn model_name(&self) -> &'static str {
+        self.strength.model_name()
+    }
+}

@@ -1,0 +1,126 @@
+//! Cowper-Symonds rate-dependent power-law hardening,
+//! `σ_y = (A + B ε̄ᵖⁿ) [1 + (ε̄̇ᵖ/R)^{1/p}]`.
+//!
+//! Leguizamón et al. 2016, Table 1 ("C-S"), Ti-6Al-4V: A 1098 MPa, B 1092 MPa, n 0.93,
+//! p 9.0, R 120 1/s (Table 2). The study does not say whether ε̇ is the plastic or the
+//! total equivalent strain rate; this code uses the **plastic** rate ε̄̇ᵖ = Δε̄ᵖ/Δt of the
+//! step (material-file key `rate = "plastic"`, the only accepted value), so the rate
+//! factor is 1 in elastic steps and the elastic test `σ̄ᵗʳ ≤ σ_y(ε̄ᵖ, 0)` is consistent
+//! with the return map (`method.md` §4.3).
+
+use super::{power_law_hardening, power_law_hardening_slope, FlowStress};
+
+/// Which equivalent strain rate drives the rate factor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StrainRateMeasure {
+    /// The equivalent plastic strain rate of the step, ε̄̇ᵖ = Δε̄ᵖ/Δt (1/s).
+    #[default]
+    Plastic,
+}
+
+impl StrainRateMeasure {
+    /// The material-file spelling (`"plastic"`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StrainRateMeasure::Plastic => "plastic",
+        }
+    }
+}
+
+/// Cowper-Symonds parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CowperSymonds {
+    /// Static yield stress A (Pa), > 0.
+    pub a: f64,
+    /// Hardening coefficient B (Pa), ≥ 0.
+    pub b: f64,
+    /// Hardening exponent n (–), > 0.
+    pub n: f64,
+    /// Rate exponent p (–), > 0 (the factor uses 1/p).
+    pub p: f64,
+    /// Reference rate R (1/s), > 0.
+    pub r: f64,
+    /// Rate measure (only the plastic rate is implemented).
+    pub rate: StrainRateMeasure,
+}
+
+/// Smallest rate ratio ε̇/R at which the derivative of the rate factor is evaluated (–).
+/// d/dε̇ (ε̇/R)^{1/p} = (ε̇/R)^{1/p−1}/(pR) is infinite at ε̇ = 0; at the floor 1e-12 the
+/// factor itself is (1e-12)^{1/9} = 0.046 of its value at R, so the slope is finite and the
+/// bracketed Newton iteration (bisection fallback) handles the rest.
+pub const RATE_SLOPE_RATIO_FLOOR: f64 = 1e-12;
+
+/// Cowper-Symonds rate factor `1 + (ε̇/R)^{1/p}` (–), with the guard ε̇ ≥ 0
+/// (a negative rate, which a plastic rate never is, is treated as 0 → factor 1).
+#[inline]
+pub fn cowper_symonds_rate_factor(rate: f64, r: f64, p: f64) -> f64 {
+    1.0 + (rate.max(0.0) / r).powf(1.0 / p)
+}
+
+/// Derivative of the rate factor with respect to the rate, `(ε̇/R)^{1/p − 1} / (p R)` (s),
+/// evaluated at `max(ε̇/R, RATE_SLOPE_RATIO_FLOOR)` (see [`RATE_SLOPE_RATIO_FLOOR`]).
+#[inline]
+pub fn cowper_symonds_rate_factor_derivative(rate: f64, r: f64, p: f64) -> f64 {
+    let x = (rate / r).max(RATE_SLOPE_RATIO_FLOOR);
+    x.powf(1.0 / p - 1.0) / (p * r)
+}
+
+impl FlowStress for CowperSymonds {
+    /// `σ_y = (A + B ε̄ᵖⁿ)(1 + (ε̄̇ᵖ/R)^{1/p})` (Pa).
+    #[inline]
+    fn flow_stress(&self, eqps: f64, eqps_rate: f64) -> f64 {
+        power_law_hardening(self.a, self.b, self.n, eqps) * cowper_symonds_rate_factor(eqps_rate, self.r, self.p)
+    }
+
+    /// `dσ_y/dΔ = σ₀'(ε+Δ) f(Δ/Δt) + σ₀(ε+Δ) f'(Δ/Δt)/Δt` (Pa), both factors guarded.
+    #[inline]
+    fn flow_stress_slope(&self, eqps: f64, d_eqps: f64, dt: f64) -> f64 {
+        let e = eqps + d_eqps;
+        let rate = d_eqps / dt;
+        power_law_hardening_slope(self.b, self.n, e) * cowper_symonds_rate_factor(rate, self.r, self.p)
+            + power_law_hardening(self.a, self.b, self.n, e) * cowper_symonds_rate_factor_derivative(rate, self.r, self.p)
+                / dt
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table2() -> CowperSymonds {
+        CowperSymonds { a: 1098e6, b: 1092e6, n: 0.93, p: 9.0, r: 120.0, rate: StrainRateMeasure::Plastic }
+    }
+
+    #[test]
+    fn cowper_symonds_rate_factor_matches_formula() {
+        // (ε̇/R)^{1/p} at ε̇ = R is 1, at ε̇ = 120·2⁹ it is 2: exact powers, round-off only.
+        for (rate, want) in [(0.0, 1.0), (120.0, 2.0), (120.0 * 512.0, 3.0), (-5.0, 1.0)] {
+            let got = cowper_symonds_rate_factor(rate, 120.0, 9.0);
+            assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "rate {rate}: measured {got}, expected {want}");
+        }
+        let got = cowper_symonds_rate_factor(1e5, 120.0, 9.0);
+        let want = 1.0 + (1e5f64 / 120.0).powf(1.0 / 9.0);
+        assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "measured {got}, expected {want}");
+    }
+
+    #[test]
+    fn cowper_symonds_slope_matches_central_difference() {
+        let m = table2();
+        let (e, dt) = (0.02, 1e-9);
+        for d in [1e-5, 1e-4, 1e-3] {
+            let h = d * 1e-5;
+            let f = |x: f64| m.flow_stress(e + x, x / dt);
+            let fd = (f(d + h) - f(d - h)) / (2.0 * h);
+            let s = m.flow_stress_slope(e, d, dt);
+            // relative truncation O((h/d)²) = 1e-10 plus round-off eps·σ/h / slope ≲ 1e-8
+            assert!(((fd - s) / s).abs() < 1e-6, "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)");
+        }
+    }
+
+    #[test]
+    fn cowper_symonds_slope_is_finite_at_virgin_state() {
+        let s = table2().flow_stress_slope(0.0, 0.0, 1e-9);
+        assert!(s.is_finite() && s > 0.0, "slope at Δ = 0, ε̄ᵖ = 0 must be finite and positive, got {s}");
+    }
+}
