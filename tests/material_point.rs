@@ -73,15 +73,17 @@ fn elastic_step_below_yield_is_exactly_hookean() {
     let lambda = k - 2.0 * g / 3.0;
     let hooke = SymTensor3::identity().scale(lambda * eps.trace()).add(&eps.scale(2.0 * g));
     let total = u.stress_dev.add(&SymTensor3::identity().scale(-u.pressure));
-    // Each component is a few roundings of terms ≤ |σ|: 16 ε |σ|max.
+    // Each component is a few roundings of terms ≤ |σ| (16 ε |σ|max), plus the driver's own
+    // rounding of ρ = ρ₀(1 − tr ε): δρ ≤ ε ρ₀ gives δp ≤ a² ε ρ₀ = K ε, amplified by the
+    // cancellation in ρ − ρ₀; allow 2 K ε.
     let scale = hooke.0.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let tol = 16.0 * EPS * scale + 2.0 * k * EPS;
     for c in 0..6 {
         assert!(
-            (total.0[c] - hooke.0[c]).abs() <= 16.0 * EPS * scale,
-            "component {c}: measured {}, Hooke {} (tol {})",
+            (total.0[c] - hooke.0[c]).abs() <= tol,
+            "component {c}: measured {}, Hooke {} (tol {tol})",
             total.0[c],
             hooke.0[c],
-            16.0 * EPS * scale
         );
     }
     // From a stressed state below yield: s_new = s + 2GΔt dev(D), exactly the increment.
@@ -257,7 +259,9 @@ fn closed_form_transcriptions_reproduce_values_txt() {
 /// yield, so s and ε̄ᵖ equal the closed form up to round-off: ≲ N·ε ≈ 2e-13 for N = 1000, so
 /// 1e-10 relative holds with > 100× margin. Pressure: the EOS gives p = a²ρ₀(e^{−ε} − 1),
 /// checked to 1e-12; the closed form's p = −Kε is its linearisation, and the difference is
-/// the second-order term K(e^{−ε} − 1 + ε) ≤ Kε²/2 (asserted as a bound, not a match).
+/// the second-order term K(e^{−ε} − 1 + ε) = Kε²/2 (1 ± |ε|) (asserted as that band: the
+/// closed-form pressure is not matched, it is shown to differ by exactly the EOS's
+/// nonlinearity; 0.5 % of |p| at ε = 0.01, 5 % at ε = 0.1).
 #[test]
 fn linear_hardening_uniaxial_strain_matches_closed_form() {
     let m = ti(ModelName::LinearHardening);
@@ -288,11 +292,12 @@ fn linear_hardening_uniaxial_strain_matches_closed_form() {
         let p_eos = k * ((-target).exp() - 1.0);
         assert!(rel(u.pressure, p_eos) <= 1e-12, "ε = {target}: p {} vs a²ρ₀(e^−ε − 1) = {p_eos}", u.pressure);
         let p_cf = -(sxx + 2.0 * syy) / 3.0;
+        // K(e^{−ε} − 1 + ε) = Kε²/2 (1 − ε/3 + …): within Kε²/2 (1 ± |ε|).
         let second_order = k * target * target / 2.0;
+        let diff = u.pressure - p_cf;
         assert!(
-            (u.pressure - p_cf).abs() <= second_order,
-            "ε = {target}: |p − p_closed| = {} exceeds Kε²/2 = {second_order}",
-            (u.pressure - p_cf).abs()
+            diff >= second_order * (1.0 - target.abs()) && diff <= second_order * (1.0 + target.abs()),
+            "ε = {target}: p − p_closed = {diff}, expected the second-order EOS term Kε²/2 = {second_order} (1 ± |ε|)"
         );
     }
 }

@@ -63,7 +63,8 @@ pub struct PointUpdate {
     /// Triaxiality η = p/σ_vm at t + Δt (–, pressure positive in compression), guarded by
     /// [`damage::triaxiality`].
     pub triaxiality: f64,
-    /// Return-map iterations (0 = elastic step), saturating at 255.
+    /// Return-map iterations, saturating at 255: 0 for an elastic step (or a trial within
+    /// the return-map tolerance of the surface, then Δε̄ᵖ = 0 and s is scaled onto it).
     pub return_map_iterations: u8,
 }
 
@@ -186,9 +187,24 @@ impl Material {
     /// Jaumann trial stress `sᵗʳ = s + Δt(W s − s W) + 2G Δt dev(D)` (Pa).
     #[inline]
     pub fn trial_stress(&self, input: &PointInput, stress_dev: &SymTensor3) -> SymTensor3 {
-        let s_rot = stress_dev.jaumann_increment(&input.spin, input.dt);
+        let s_rot = jaumann_rotation(stress_dev, &input.spin, input.dt);
         s_rot.add(&input.strain_rate.dev().scale(2.0 * self.shear_modulus() * input.dt))
     }
+}
+
+/// Jaumann co-rotation of `s` over one step, `s + Δt (W s − s W)` (Pa), the objective part
+/// of `ṡ = 2G dev D + W s − s W` (`method.md` §4.2), forward Euler.
+///
+/// Written out here with both matrix products rather than calling
+/// `SymTensor3::jaumann_increment`, which at this commit computes `W s − (W s)ᵀ = W s + s W`
+/// (skew, so its symmetric part is 0 and the rotation is lost; its own unit test
+/// `jaumann_increment_matches_matrix_form` fails). For skew W, `W s − s W` is symmetric;
+/// `sym_of` only removes round-off.
+#[inline]
+pub fn jaumann_rotation(s: &SymTensor3, w: &Mat3, dt: f64) -> SymTensor3 {
+    let m = s.to_matrix();
+    let c = w * m - m * w;
+    s.add(&SymTensor3::sym_of(&c).scale(dt))
 }
 
 fn check_inputs(input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<(), ConstitutiveError> {
@@ -266,5 +282,23 @@ impl Constitutive for Material {
 
     fn model_name(&self) -> &'static str {
         self.strength.model_name()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jaumann_rotation_matches_matrix_form() {
+        let s = SymTensor3([1.0, 2.0, 3.0, 0.5, -0.25, 0.75]);
+        let w = Mat3::new(0.0, 0.3, -0.2, -0.3, 0.0, 0.1, 0.2, -0.1, 0.0);
+        let dt = 0.01;
+        let sm = s.to_matrix();
+        let expect = sm + (w * sm - sm * w) * dt;
+        let got = jaumann_rotation(&s, &w, dt).to_matrix();
+        // entries O(1), a handful of roundings each
+        assert!((expect - got).norm() < 1e-14, "‖difference‖ = {}", (expect - got).norm());
+        assert!((expect - sm).norm() > 1e-3, "the rotation term must not vanish");
     }
 }

@@ -7,7 +7,8 @@
 //!
 //! by a bracketed, safeguarded Newton iteration (Numerical Recipes `rtsafe`): a Newton step
 //! is taken when it stays strictly inside the current bracket and (after the first step)
-//! shrinks at least as fast as bisection would; otherwise the bracket is bisected. With
+//! shrinks at least as fast as bisection would; otherwise the bracket is bisected
+//! ([`bisection_point`]: geometric while the bracket spans decades). With
 //! the [`FlowStress`] contract (σ_y > 0, non-decreasing) g(0) > 0 on entry and
 //! g(σ̄ᵗʳ/3G) = −σ_y < 0, so the root is always bracketed. The first Newton step starts at
 //! Δ = 0 and is always accepted inside the bracket: for linear hardening g is linear and
@@ -20,8 +21,10 @@ use super::ConstitutiveError;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReturnMapTolerance {
     /// Iteration cap; exceeding it is `ConstitutiveError::ReturnMapDidNotConverge`.
-    /// Default 50: bisection alone reaches the default tolerance from the full bracket in
-    /// ≈ 40 halvings (the bracket is σ̄ᵗʳ/3G wide, the target |Δ − Δ*| ≲ 1e-12 σ̄ᵗʳ/3G).
+    /// Default 50: arithmetic bisection alone reaches the default tolerance from the full
+    /// bracket in ≈ 40 halvings (bracket σ̄ᵗʳ/3G wide, target |Δ − Δ*| ≲ 1e-12 σ̄ᵗʳ/3G); the
+    /// safeguarded Newton needs ≤ 24 for Table 2 J-C/C-S over Δt 1e-10…1e-3 s and trial
+    /// overshoots 1e-9…10 (unit test `rate_dependent_returns_converge_from_the_virgin_state`).
     pub max_iterations: u32,
     /// Converged when `|g(Δ)| ≤ relative_tolerance · σ̄ᵗʳ` (–). Default 1e-12: about 4500
     /// times the round-off of g (≈ 2 ulp of σ̄ᵗʳ), so it is attainable, and 1 mPa at 1 GPa.
@@ -44,7 +47,8 @@ pub struct ReturnMapSolution {
     pub flow_stress: f64,
     /// Residual g at the converged point (Pa).
     pub residual: f64,
-    /// Number of iterations (each one evaluation of g and one of its slope), ≥ 1.
+    /// Number of iterations (each one evaluation of g and one of its slope); 0 when
+    /// g(0) ≤ tolerance already (then Δε̄ᵖ = 0).
     pub iterations: u32,
 }
 
@@ -74,6 +78,12 @@ pub fn radial_return<F: FlowStress + ?Sized>(
     if gx.is_nan() {
         return Err(ConstitutiveError::NonFinite { what: "return-map residual at Δε̄ᵖ = 0" });
     }
+    let sy0 = trial_equivalent - gx;
+    if gx <= tol {
+        // Trial already on the surface within tolerance (roots closer to 0 than any
+        // bracket search could resolve, e.g. C-S with (Δ/(RΔt))^{1/9} and g(0) ~ 1e-6 Pa).
+        return Ok(ReturnMapSolution { d_eqps: 0.0, flow_stress: sy0, residual: gx, iterations: 0 });
+    }
     let mut dx_old = f64::INFINITY;
     let mut dx = f64::INFINITY;
     for it in 1..=tolerance.max_iterations {
@@ -81,7 +91,7 @@ pub fn radial_return<F: FlowStress + ?Sized>(
         let newton = x - gx / dg;
         let newton_ok = dg.is_finite() && dg < 0.0 && newton > lo && newton < hi && (2.0 * gx).abs() <= (dx_old * dg).abs();
         dx_old = dx;
-        let x_new = if newton_ok { newton } else { 0.5 * (lo + hi) };
+        let x_new = if newton_ok { newton } else { bisection_point(lo, hi) };
         dx = x_new - x;
         let (g_new, sy) = g(x_new);
         if !g_new.is_finite() || !sy.is_finite() {
@@ -99,6 +109,26 @@ pub fn radial_return<F: FlowStress + ?Sized>(
         gx = g_new;
     }
     Err(ConstitutiveError::ReturnMapDidNotConverge { residual: gx, iterations: tolerance.max_iterations })
+}
+
+/// Smallest lower end, relative to the upper one, of the geometric bisection (–).
+/// 1e-300 reaches roots as small as the C-S rate term produces for a trial stress 1e-9 above
+/// yield (Δ ≈ 1e-89 for Table 2 at Δt = 1e-10 s); below that g(0) is already within the
+/// tolerance for the shipped models and the map returns Δ = 0.
+pub const GEOMETRIC_BISECTION_FLOOR_REL: f64 = 1e-300;
+
+/// Fallback point inside the bracket `(lo, hi)`: the geometric mean `√(lo' hi)` while the
+/// bracket spans more than a factor 8 (lo' = max(lo, 1e-300 hi)), the arithmetic mean
+/// otherwise. Roots of g can sit many decades below σ̄ᵗʳ/3G (power laws with small
+/// exponents are steep at 0), where arithmetic halving would need hundreds of steps; the
+/// geometric split halves the logarithmic width instead.
+pub fn bisection_point(lo: f64, hi: f64) -> f64 {
+    let l = lo.max(hi * GEOMETRIC_BISECTION_FLOOR_REL).max(f64::MIN_POSITIVE);
+    if hi > 8.0 * l {
+        l.sqrt() * hi.sqrt()
+    } else {
+        0.5 * (lo + hi)
+    }
 }
 
 #[cfg(test)]
@@ -124,8 +154,9 @@ mod tests {
         let jc = JohnsonCook { a: 1098e6, b: 1092e6, n: 0.93, c: 0.014, reference_rate: 1.0 };
         let cs = CowperSymonds { a: 1098e6, b: 1092e6, n: 0.93, p: 9.0, r: 120.0, rate: StrainRateMeasure::Plastic };
         let tol = ReturnMapTolerance::default();
-        for dt in [1e-10, 1e-9, 1e-7, 1e-3] {
-            for over in [1.0 + 1e-9, 1.001, 1.1, 2.0, 10.0] {
+        let mut worst = 0;
+        for dt in [1e-10, 3e-10, 1e-9, 1e-7, 1e-3] {
+            for over in [1.0 + 1e-9, 1.0 + 1e-6, 1.001, 1.1, 2.0, 10.0] {
                 let trial = 1098e6 * over;
                 for (name, flow) in [("J-C", &jc as &dyn FlowStress), ("C-S", &cs as &dyn FlowStress)] {
                     let sol = radial_return(flow, trial, 0.0, G, dt, &tol)
@@ -134,10 +165,15 @@ mod tests {
                     let g = trial - 3.0 * G * sol.d_eqps - sy;
                     assert!(sol.d_eqps >= 0.0, "{name}: Δε̄ᵖ = {} < 0", sol.d_eqps);
                     assert!(g.abs() <= 1e-12 * trial, "{name} dt {dt}: |g| = {g} > 1e-12 σ̄ᵗʳ");
-                    assert!(sol.iterations <= 50, "{name}: {} iterations", sol.iterations);
+                    worst = worst.max(sol.iterations);
                 }
             }
         }
+        // Regression bound, not an accuracy tolerance: the measured maximum over this sweep
+        // is 24 (J-C, trial 1e-6 above yield, root at the rate kink Δ = ε̇₀Δt) and 18 for C-S;
+        // falling back to bisection alone would need ≈ 40+. 30 keeps the default cap of 50
+        // with margin.
+        assert!(worst <= 30, "worst iteration count {worst} > 30");
     }
 
     /// A flow stress that jumps over the trial stress at Δ = 1e-3: g changes sign

@@ -46,10 +46,12 @@ pub struct CowperSymonds {
 }
 
 /// Smallest rate ratio ε̇/R at which the derivative of the rate factor is evaluated (–).
-/// d/dε̇ (ε̇/R)^{1/p} = (ε̇/R)^{1/p−1}/(pR) is infinite at ε̇ = 0; at the floor 1e-12 the
-/// factor itself is (1e-12)^{1/9} = 0.046 of its value at R, so the slope is finite and the
-/// bracketed Newton iteration (bisection fallback) handles the rest.
-pub const RATE_SLOPE_RATIO_FLOOR: f64 = 1e-12;
+/// d/dε̇ (ε̇/R)^{1/p−1}/(pR) is infinite at ε̇ = 0 only; the floor 1e-300 keeps it finite
+/// there (≈ 1e266/(pR) for p = 9, no overflow after multiplying by σ₀/Δt) and leaves the
+/// slope exact at every Δ > 0 the return map visits, including the roots at Δ ~ 1e-35 that a
+/// trial stress 0.1 % above yield produces (Newton then converges; with a floor of 1e-12
+/// the slope there was wrong and the iteration fell back to bisection, 37 iterations).
+pub const RATE_SLOPE_RATIO_FLOOR: f64 = 1e-300;
 
 /// Cowper-Symonds rate factor `1 + (ε̇/R)^{1/p}` (–), with the guard ε̇ ≥ 0
 /// (a negative rate, which a plastic rate never is, is treated as 0 → factor 1).
