@@ -38,10 +38,12 @@ pub const TRIAXIALITY_VON_MISES_FLOOR_REL: f64 = 1e-12;
 /// `[−TRIAXIALITY_CAP, TRIAXIALITY_CAP]`. `pressure`, `von_mises`, `shear_modulus` in Pa.
 #[inline]
 pub fn triaxiality(pressure: f64, von_mises: f64, shear_modulus: f64) -> f64 {
-    if !(von_mises > TRIAXIALITY_VON_MISES_FLOOR_REL * shear_modulus) {
-        return 0.0;
+    // A NaN σ_vm fails the comparison and reports 0.
+    if von_mises > TRIAXIALITY_VON_MISES_FLOOR_REL * shear_modulus {
+        (pressure / von_mises).clamp(-TRIAXIALITY_CAP, TRIAXIALITY_CAP)
+    } else {
+        0.0
     }
-    (pressure / von_mises).clamp(-TRIAXIALITY_CAP, TRIAXIALITY_CAP)
 }
 
 /// Failure-strain guard: `max(ε_f, MIN_FAILURE_STRAIN)` (NaN also maps to the minimum).
@@ -154,15 +156,22 @@ mod tests {
         assert!((f0 - 0.18).abs() <= 2.0 * f64::EPSILON, "ε_f(0) measured {f0}, expected 0.18");
         // values.txt "J-C failure strain" row (paper Table 2), printed to 1e-4: the function of
         // its argument is the same; the argument is η = p/σ_vm here (study convention).
-        for (eta, want) in [(-1.0 / 3.0, 0.1401), (1.0 / 3.0, 0.2268), (0.6, 0.2701), (1.0, 0.3463)] {
+        for (eta, want) in [(-1.0 / 3.0, 0.1401), (1.0 / 3.0, 0.2268), (0.6, 0.2701), (1.0, 0.3463)]
+        {
             let got = d.failure_strain(eta, 0.0);
-            assert!((got - want).abs() <= 0.5e-4, "η = {eta}: measured {got}, expected {want} ± 5e-5");
+            assert!(
+                (got - want).abs() <= 0.5e-4,
+                "η = {eta}: measured {got}, expected {want} ± 5e-5"
+            );
         }
         let mut prev = d.failure_strain(-1.0, 0.0);
         for k in 1..=40 {
             let eta = -1.0 + 0.1 * k as f64;
             let f = d.failure_strain(eta, 0.0);
-            assert!(f > prev, "ε_f must grow with compression: ε_f({eta}) = {f} ≤ ε_f(prev) = {prev}");
+            assert!(
+                f > prev,
+                "ε_f must grow with compression: ε_f({eta}) = {f} ≤ ε_f(prev) = {prev}"
+            );
             prev = f;
         }
     }
@@ -171,13 +180,19 @@ mod tests {
     fn jc_failure_strain_rate_factor_matches_values_txt() {
         // values.txt: rate factor at 1e5 1/s = 1.1611809565095832
         let f = table2().failure_strain(0.0, 1e5) / 0.18;
-        assert!((f - 1.1611809565095832).abs() < 1e-14, "measured {f}, expected 1.1611809565095832");
+        assert!(
+            (f - 1.1611809565095832).abs() < 1e-14,
+            "measured {f}, expected 1.1611809565095832"
+        );
     }
 
     #[test]
     fn jc_failure_strain_is_clamped_positive_in_strong_tension() {
         let f = table2().failure_strain(-5.0, 0.0);
-        assert_eq!(f, MIN_FAILURE_STRAIN, "raw ε_f < 0 at η = −5 must clamp to {MIN_FAILURE_STRAIN}, got {f}");
+        assert_eq!(
+            f, MIN_FAILURE_STRAIN,
+            "raw ε_f < 0 at η = −5 must clamp to {MIN_FAILURE_STRAIN}, got {f}"
+        );
     }
 
     #[test]

@@ -24,7 +24,9 @@ pub use damage::{Damage, DamageModel, JohnsonCookDamage, TriaxialityConvention};
 pub use elastic::Elastic;
 pub use library::{embedded_material, load_material, load_material_str};
 pub use return_map::ReturnMapTolerance;
-pub use strength::{CowperSymonds, FlowStress, JohnsonCook, LinearHardening, StrainRateMeasure, Strength};
+pub use strength::{
+    CowperSymonds, FlowStress, JohnsonCook, LinearHardening, StrainRateMeasure, Strength,
+};
 
 use crate::math::{Mat3, SymTensor3};
 use crate::particles::PlasticState;
@@ -90,7 +92,12 @@ pub enum ConstitutiveError {
 /// What the solver calls for one material point and one step.
 pub trait Constitutive: Send + Sync + core::fmt::Debug {
     /// Advances one material point by one step; `stress_dev` and `state` are at t.
-    fn update(&self, input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<PointUpdate, ConstitutiveError>;
+    fn update(
+        &self,
+        input: &PointInput,
+        stress_dev: &SymTensor3,
+        state: &PlasticState,
+    ) -> Result<PointUpdate, ConstitutiveError>;
     /// Longitudinal wave speed for the CFL limit, `c_L = √((K + 4G/3)/ρ)` (m/s), ρ in kg/m³.
     fn wave_speed(&self, density: f64) -> f64;
     /// `"johnson-cook"`, `"cowper-symonds"` or `"linear-hardening"`.
@@ -111,7 +118,8 @@ pub enum ModelName {
 
 impl ModelName {
     /// Every model, in the study's order.
-    pub const ALL: [ModelName; 3] = [ModelName::LinearHardening, ModelName::CowperSymonds, ModelName::JohnsonCook];
+    pub const ALL: [ModelName; 3] =
+        [ModelName::LinearHardening, ModelName::CowperSymonds, ModelName::JohnsonCook];
 
     /// Kebab-case name, as in case and material files (also the material-file table name).
     pub fn as_str(&self) -> &'static str {
@@ -207,7 +215,11 @@ pub fn jaumann_rotation(s: &SymTensor3, w: &Mat3, dt: f64) -> SymTensor3 {
     s.add(&SymTensor3::sym_of(&c).scale(dt))
 }
 
-fn check_inputs(input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<(), ConstitutiveError> {
+fn check_inputs(
+    input: &PointInput,
+    stress_dev: &SymTensor3,
+    state: &PlasticState,
+) -> Result<(), ConstitutiveError> {
     if !(input.dt.is_finite() && input.dt > 0.0) {
         return Err(ConstitutiveError::NonFinite { what: "time step (must be finite and > 0)" });
     }
@@ -232,11 +244,16 @@ fn check_inputs(input: &PointInput, stress_dev: &SymTensor3, state: &PlasticStat
 impl Constitutive for Material {
     /// One step, in order (`architecture.md` B3.2):
     /// 1. p = a²(ρ − ρ₀);
-    /// 2–3. sᵗʳ = s + Δt(Ws − sW) + 2GΔt dev(D);
-    /// 4. elastic if σ̄ᵗʳ = √(3/2)‖sᵗʳ‖ ≤ σ_y(ε̄ᵖ, 0);
-    /// 5. otherwise Δε̄ᵖ from [`return_map::radial_return`], s = sᵗʳ σ_y/σ̄ᵗʳ;
-    /// 6. η = p/σ_vm (guarded), ΔD = Δε̄ᵖ/ε_f(η, Δε̄ᵖ/Δt), Δwᵖ = σ_y Δε̄ᵖ.
-    fn update(&self, input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<PointUpdate, ConstitutiveError> {
+    /// 2. sᵗʳ = s + Δt(Ws − sW) + 2GΔt dev(D) (Jaumann rotation, then elastic trial);
+    /// 3. elastic if σ̄ᵗʳ = √(3/2)‖sᵗʳ‖ ≤ σ_y(ε̄ᵖ, 0);
+    /// 4. otherwise Δε̄ᵖ from [`return_map::radial_return`], s = sᵗʳ σ_y/σ̄ᵗʳ;
+    /// 5. η = p/σ_vm (guarded), ΔD = Δε̄ᵖ/ε_f(η, Δε̄ᵖ/Δt), Δwᵖ = σ_y Δε̄ᵖ.
+    fn update(
+        &self,
+        input: &PointInput,
+        stress_dev: &SymTensor3,
+        state: &PlasticState,
+    ) -> Result<PointUpdate, ConstitutiveError> {
         check_inputs(input, stress_dev, state)?;
         let g = self.shear_modulus();
         let pressure = self.pressure(input.density);
@@ -255,7 +272,14 @@ impl Constitutive for Material {
                 return_map_iterations: 0,
             }
         } else {
-            let sol = return_map::radial_return(&self.strength, trial_eq, state.eqps, g, input.dt, &self.tolerance)?;
+            let sol = return_map::radial_return(
+                &self.strength,
+                trial_eq,
+                state.eqps,
+                g,
+                input.dt,
+                &self.tolerance,
+            )?;
             let s_new = s_trial.scale(sol.flow_stress / trial_eq);
             let eta = damage::triaxiality(pressure, s_new.von_mises(), g);
             let eps_f = self.damage.failure_strain(eta, sol.d_eqps / input.dt);
@@ -270,8 +294,14 @@ impl Constitutive for Material {
                 return_map_iterations: u8::try_from(sol.iterations).unwrap_or(u8::MAX),
             }
         };
-        if !(out.pressure.is_finite() && out.stress_dev.is_finite() && out.d_damage.is_finite() && out.d_plastic_work.is_finite()) {
-            return Err(ConstitutiveError::NonFinite { what: "updated stress, damage or plastic work" });
+        if !(out.pressure.is_finite()
+            && out.stress_dev.is_finite()
+            && out.d_damage.is_finite()
+            && out.d_plastic_work.is_finite())
+        {
+            return Err(ConstitutiveError::NonFinite {
+                what: "updated stress, damage or plastic work",
+            });
         }
         Ok(out)
     }
