@@ -4,7 +4,6 @@
 //! write disjoint slots of one buffer without locks; [`chunked_sum`] is the fixed-order float
 //! reduction that keeps results bitwise independent of the thread count.
 
-use rayon::prelude::*;
 use std::marker::PhantomData;
 
 /// A slice that rayon tasks may write at disjoint indices.
@@ -44,41 +43,19 @@ impl<'a, T> SyncSlice<'a, T> {
     }
 }
 
-/// Chunk length of fixed-order reductions (independent of the thread count).
-pub const REDUCTION_CHUNK: usize = 1024;
-
-/// Sum of `f(i)` for `i in 0..n` in a fixed order: chunks of [`REDUCTION_CHUNK`] summed
-/// sequentially, chunk results folded sequentially. Bitwise identical for any thread count.
+/// Sum of `f(i)` for `i in 0..n` in index order (sequential: deterministic and allocation-free;
+/// the per-step reductions are a few flops per particle, far below the geometry's cost).
 pub fn chunked_sum<F>(n: usize, f: F) -> f64
 where
-    F: Fn(usize) -> f64 + Sync,
+    F: Fn(usize) -> f64,
 {
-    let chunks = n.div_ceil(REDUCTION_CHUNK);
-    let partial: Vec<f64> = (0..chunks)
-        .into_par_iter()
-        .map(|c| {
-            let lo = c * REDUCTION_CHUNK;
-            let hi = (lo + REDUCTION_CHUNK).min(n);
-            (lo..hi).fold(0.0, |a, i| a + f(i))
-        })
-        .collect();
-    partial.iter().fold(0.0, |a, b| a + b)
+    (0..n).fold(0.0, |a, i| a + f(i))
 }
 
 /// Vector version of [`chunked_sum`].
 pub fn chunked_sum_vec3<F>(n: usize, f: F) -> crate::math::Vec3
 where
-    F: Fn(usize) -> crate::math::Vec3 + Sync,
+    F: Fn(usize) -> crate::math::Vec3,
 {
-    use crate::math::Vec3;
-    let chunks = n.div_ceil(REDUCTION_CHUNK);
-    let partial: Vec<Vec3> = (0..chunks)
-        .into_par_iter()
-        .map(|c| {
-            let lo = c * REDUCTION_CHUNK;
-            let hi = (lo + REDUCTION_CHUNK).min(n);
-            (lo..hi).fold(Vec3::zeros(), |a, i| a + f(i))
-        })
-        .collect();
-    partial.iter().fold(Vec3::zeros(), |a, b| a + b)
+    (0..n).fold(crate::math::Vec3::zeros(), |a, i| a + f(i))
 }

@@ -132,17 +132,6 @@ fn basis(a: &Vec3) -> (Vec3, Vec3) {
     (e1, e2)
 }
 
-/// Continuous branch of `atan2(m sin x, cos x)` for `x ∈ [−π/2, 3π/2)`.
-#[inline]
-fn unwrapped_half_angle(m: f64, x: f64) -> f64 {
-    let v = (m * x.sin()).atan2(x.cos());
-    if x > 0.5 * PI && v < 0.0 {
-        v + 2.0 * PI
-    } else {
-        v
-    }
-}
-
 /// Constants of the scalar-area integral of circle `c` on a sphere of radius `h` with pole `z`.
 ///
 /// `∫α = ∫ (ρ²(z·a) − tρ z·r̂)/(1 + (t z·a + ρ z·r̂)/h) dθ`, which reduces to

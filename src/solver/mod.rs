@@ -1,1 +1,528 @@
-//! solver (in progress)
+//! Lagrangian FVPM solid solver: one explicit kick–drift–kick step (architecture.md B4).
+//!
+//! Per step, with `a = f/m` from the previous step:
+//! 1. half kick `u ← u + ½Δt a` (particles and sphere); fixed particles keep `u = 0`;
+//! 2. drift `x ← x + Δt u` (the only place positions change, with removal);
+//! 3. neighbours (skin-based rebuild), exact geometry Γ, β, βᵇ and volumes `Vᵢ`; `ρᵢ = mᵢ/Vᵢ`;
+//! 4. corrected velocity gradient `L̃ᵢ`, then the pure constitutive update per particle;
+//! 5. internal forces (central traction + acoustic Riemann dissipation), contact, damping;
+//! 6. half kick with the new accelerations;
+//! 7. removal of particles with damage ≥ 1 (mass kept exactly, see [`removal`]).
+//!
+//! Mass is constant per particle (Lagrangian limit of method.md §3.1: all mass fluxes vanish),
+//! so the total mass is exact; the pair forces are antisymmetric bitwise, so the internal
+//! forces sum to round-off; the contact forces on the sphere are the negated sum of those on
+//! the particles, summed in index order.
+
+pub mod fluxes;
+pub mod kinematics;
+pub mod removal;
+pub mod time_step;
+
+use crate::contact::{friction, hertz, ContactParams, RigidSphere};
+use crate::geometry::Geometry;
+use crate::material::{Constitutive, ConstitutiveError, Material, PointInput};
+use crate::math::{Mat3, SymTensor3, Vec3};
+use crate::neighbours::NeighbourSearch;
+use crate::particles::{ParticleId, Particles};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Numerical parameters of the solver, with documented defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverParams {
+    /// Acoustic CFL number C in `Δt = C min Δxᵢ/(c_L + |uᵢ|)`. Default 0.3.
+    pub cfl: f64,
+    /// Safety factor on the contact limit `2√(mᵢ/kᵢ)`. Default 0.3.
+    pub contact_cfl: f64,
+    /// Verlet skin as a fraction of the finest spacing. Default 0.3.
+    pub skin_fraction: f64,
+    /// Limited linear reconstruction of the velocity jump in the Riemann term. Default true.
+    pub reconstruct: bool,
+    /// Smallest det Mᵢ for which the gradient correction is applied. Default 0.05.
+    pub min_moment_det: f64,
+    /// Gravity g (m/s²). Default (0, 0, −9.81).
+    pub gravity: Vec3,
+    /// Peak rate of the absorbing outer layers, `f = −c(x) m u` (1/s). Default 0 (set by the run).
+    pub boundary_damping: f64,
+    /// Mass-proportional damping everywhere (1/s), used in the relaxation phase. Default 0.
+    pub global_damping: f64,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams {
+            cfl: 0.3,
+            contact_cfl: 0.3,
+            skin_fraction: 0.3,
+            reconstruct: true,
+            min_moment_det: 0.05,
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            boundary_damping: 0.0,
+            global_damping: 0.0,
+        }
+    }
+}
+
+/// Energy book of the target (J), accumulated over the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergyBook {
+    /// Plastic work Σ Vᵢ Δwᵖ.
+    pub plastic_work: f64,
+    /// Work removed by the Riemann dissipation.
+    pub flux_dissipation: f64,
+    /// Work removed by boundary and global damping.
+    pub damping: f64,
+    /// Work of the contact forces on the target.
+    pub contact_work: f64,
+    /// Work of gravity on the target.
+    pub gravity_work: f64,
+    /// Kinetic + elastic energy of removed particles.
+    pub removed: f64,
+}
+
+/// Statistics of one removed particle (the study's per-failure figures).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FailureRecord {
+    /// Particle id.
+    pub id: ParticleId,
+    /// Mass booked as eroded (kg).
+    pub eroded_mass: f64,
+    /// Plastic work density at failure (J/m³).
+    pub plastic_work_density: f64,
+    /// Peak von Mises stress seen by the particle (Pa).
+    pub ultimate_stress: f64,
+    /// Equivalent plastic strain at failure (–).
+    pub failure_strain: f64,
+    /// `true` when removed as part of a detached fragment rather than by damage.
+    pub fragment: bool,
+}
+
+/// Everything that evolves: the target, the erodent and the books.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct World {
+    /// Target particles.
+    pub particles: Particles,
+    /// Accelerations aᵢ of the last force evaluation (m/s²).
+    pub acceleration: Vec<Vec3>,
+    /// The erodent in flight, if any.
+    pub sphere: Option<RigidSphere>,
+    /// Force on the sphere of the last evaluation (N).
+    pub sphere_force: Vec3,
+    /// Torque on the sphere of the last evaluation (N m).
+    pub sphere_torque: Vec3,
+    /// Physical time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Mass of the target at the start (kg).
+    pub initial_mass: f64,
+    /// Mass removed so far (kg).
+    pub eroded_mass: f64,
+    /// Momentum given to the fixed support so far, ∫ f_support dt (N s).
+    pub support_impulse: Vec3,
+    /// Energy book.
+    pub energy: EnergyBook,
+    /// Removed particles, in removal order.
+    pub failures: Vec<FailureRecord>,
+}
+
+/// Diagnostics of one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    /// Step size (s).
+    pub dt: f64,
+    /// Particles in contact.
+    pub contacts: u32,
+    /// Largest penalty overlap δ (m).
+    pub max_overlap: f64,
+    /// Total contact force on the sphere (N).
+    pub contact_force: Vec3,
+    /// Friction part of the contact force on the sphere (N).
+    pub friction_force: Vec3,
+    /// Particles removed at the end of the step.
+    pub removed: u32,
+    /// Whether the neighbour candidates were rebuilt.
+    pub rebuilt: bool,
+}
+
+/// Why a step failed; the run stops at the step boundary and reports it.
+#[derive(Clone, Debug, thiserror::Error)]
+pub enum StepError {
+    /// A field became NaN or infinite.
+    #[error("non-finite {field} at particle {id} (t = {time:e} s)")]
+    NonFinite {
+        /// Particle id.
+        id: ParticleId,
+        /// Field name.
+        field: &'static str,
+        /// Time (s).
+        time: f64,
+    },
+    /// The constitutive update failed.
+    #[error("constitutive update failed at particle {id} (t = {time:e} s): {error}")]
+    Constitutive {
+        /// Particle id.
+        id: ParticleId,
+        /// The material's error.
+        error: ConstitutiveError,
+        /// Time (s).
+        time: f64,
+    },
+    /// A particle left the allowed domain (blow-up).
+    #[error("particle {id} left the domain at t = {time:e} s (|x| = {distance:e} m)")]
+    LeftDomain {
+        /// Particle id.
+        id: ParticleId,
+        /// Distance from the origin (m).
+        distance: f64,
+        /// Time (s).
+        time: f64,
+    },
+    /// A particle's volume became non-positive (tangled geometry).
+    #[error("non-positive volume {volume:e} at particle {id} (t = {time:e} s)")]
+    Volume {
+        /// Particle id.
+        id: ParticleId,
+        /// Volume (m³).
+        volume: f64,
+        /// Time (s).
+        time: f64,
+    },
+}
+
+/// Scratch buffers; capacity is kept across steps so the step does not allocate.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    grad: Vec<Mat3>,
+    force: Vec<Vec3>,
+    pair_force: Vec<Vec3>,
+    pair_power: Vec<f64>,
+    contact_list: Vec<u32>,
+    contact_force: Vec<(u32, Vec3, Vec3)>,
+    errors: Vec<Option<ConstitutiveError>>,
+    plastic_inc: Vec<f64>,
+}
+
+/// The solver: material, parameters, neighbour search, geometry and scratch.
+#[derive(Debug)]
+pub struct Solver {
+    /// Numerical parameters.
+    pub params: SolverParams,
+    /// Target material.
+    pub material: Material,
+    /// Contact parameters (used when a sphere is present).
+    pub contact: ContactParams,
+    /// Neighbour search.
+    pub neighbours: NeighbourSearch,
+    /// Geometry of the current configuration.
+    pub geometry: Geometry,
+    /// Kernel weights (1 for every particle).
+    pub weights: Vec<f64>,
+    /// Half-width of the allowed domain (m): a particle beyond it stops the run.
+    pub domain_radius: f64,
+    ws: Workspace,
+    c_long: f64,
+    c_shear: f64,
+}
+
+impl Solver {
+    /// Builds a solver and initialises the target: exact volumes, `mᵢ = ρ₀Vᵢ`, `ρᵢ = ρ₀`.
+    pub fn new(params: SolverParams, material: Material, contact: ContactParams, world: &mut World) -> Self {
+        let p = &world.particles;
+        let dx_min = p.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
+        let extent = p.position.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        let c_long = material.longitudinal_wave_speed();
+        let c_shear = material.shear_wave_speed();
+        let mut s = Solver {
+            neighbours: NeighbourSearch::new(params.skin_fraction * dx_min),
+            params,
+            material,
+            contact,
+            geometry: Geometry::default(),
+            weights: vec![1.0; world.particles.len()],
+            domain_radius: 10.0 * extent.max(1e-9),
+            ws: Workspace::default(),
+            c_long,
+            c_shear,
+        };
+        s.refresh_geometry(world);
+        let rho0 = s.material.density0;
+        let p = &mut world.particles;
+        for i in 0..p.len() {
+            p.mass[i] = rho0 * p.volume[i];
+            p.density[i] = rho0;
+        }
+        world.initial_mass = p.total_mass();
+        world.acceleration = vec![Vec3::zeros(); p.len()];
+        s
+    }
+
+    /// Neighbours, geometry and volumes for the current positions.
+    pub fn refresh_geometry(&mut self, world: &mut World) -> bool {
+        let p = &mut world.particles;
+        if self.weights.len() != p.len() {
+            self.weights.resize(p.len(), 1.0);
+            self.neighbours.invalidate();
+        }
+        let kind = self.neighbours.update(&p.position, &p.support_radius);
+        let nb = self.neighbours.exact();
+        self.geometry.compute(&p.position, &p.support_radius, &self.weights, nb, None);
+        self.geometry.volumes_into(&p.position, &p.support_radius, nb, &mut p.volume);
+        kind == crate::neighbours::RebuildKind::Rebuilt
+    }
+
+    /// Stable time step for the current state (s): acoustic CFL and contact limits.
+    pub fn stable_dt(&self, world: &World) -> f64 {
+        time_step::stable_dt(self, world)
+    }
+
+    /// Advances the world by one step of size `dt` (from [`Solver::stable_dt`] or smaller).
+    pub fn step(&mut self, world: &mut World, dt: f64) -> Result<StepInfo, StepError> {
+        let mut info = StepInfo { dt, ..Default::default() };
+        // 1–2. Half kick and drift.
+        {
+            let p = &mut world.particles;
+            let acc = &world.acceleration;
+            p.velocity.par_iter_mut().zip(p.position.par_iter_mut()).zip(acc.par_iter()).zip(p.fixed.par_iter()).for_each(
+                |(((v, x), a), &fixed)| {
+                    if fixed {
+                        *v = Vec3::zeros();
+                    } else {
+                        *v += a * (0.5 * dt);
+                        *x += *v * dt;
+                    }
+                },
+            );
+            if let Some(sp) = world.sphere.as_mut() {
+                let g = self.params.gravity;
+                sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);
+                sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
+                sp.position += sp.velocity * dt;
+            }
+        }
+        // 3. Geometry at x_{n+1}.
+        info.rebuilt = self.refresh_geometry(world);
+        let time = world.time + dt;
+        // 4. Kinematics and constitutive update.
+        let p = &mut world.particles;
+        let n = p.len();
+        self.ws.grad.resize(n, Mat3::zeros());
+        {
+            let nb = self.neighbours.exact();
+            kinematics::velocity_gradient_into(
+                &self.geometry,
+                nb,
+                &p.position,
+                &p.velocity,
+                &p.volume,
+                self.params.min_moment_det,
+                &mut self.ws.grad,
+            );
+        }
+        self.ws.errors.resize(n, None);
+        self.ws.plastic_inc.resize(n, 0.0);
+        {
+            let mat = &self.material;
+            let grad = &self.ws.grad;
+            let Particles { mass, volume, density, pressure, stress_dev, plastic, .. } = p;
+            density
+                .par_iter_mut()
+                .zip(pressure.par_iter_mut())
+                .zip(stress_dev.par_iter_mut())
+                .zip(plastic.par_iter_mut())
+                .zip(self.ws.errors.par_iter_mut())
+                .zip(self.ws.plastic_inc.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (((((rho, pr), sd), pl), err), winc))| {
+                    *rho = mass[i] / volume[i];
+                    let l = grad[i];
+                    let input = PointInput {
+                        dt,
+                        density: *rho,
+                        strain_rate: SymTensor3::sym_of(&l),
+                        spin: (l - l.transpose()) * 0.5,
+                    };
+                    match mat.update(&input, sd, pl) {
+                        Ok(up) => {
+                            *pr = up.pressure;
+                            *sd = up.stress_dev;
+                            pl.eqps += up.d_eqps;
+                            pl.eqps_rate = up.d_eqps / dt;
+                            pl.damage += up.d_damage;
+                            pl.plastic_work += up.d_plastic_work;
+                            let vm = up.stress_dev.von_mises();
+                            if vm > pl.peak_von_mises {
+                                pl.peak_von_mises = vm;
+                            }
+                            *winc = up.d_plastic_work * volume[i];
+                            *err = None;
+                        }
+                        Err(e) => {
+                            *err = Some(e);
+                            *winc = 0.0;
+                        }
+                    }
+                });
+        }
+        if let Some((i, e)) = self.ws.errors.iter().enumerate().find_map(|(i, e)| e.clone().map(|e| (i, e))) {
+            return Err(StepError::Constitutive { id: p.id[i], error: e, time });
+        }
+        world.energy.plastic_work += crate::par::chunked_sum(n, |i| self.ws.plastic_inc[i]);
+        // 5. Forces.
+        {
+            let nb = self.neighbours.exact();
+            let inp = fluxes::FluxInput {
+                x: &p.position,
+                u: &p.velocity,
+                rho: &p.density,
+                p: &p.pressure,
+                s: &p.stress_dev,
+                l: &self.ws.grad,
+                c_long: self.c_long,
+                c_shear: self.c_shear,
+                reconstruct: self.params.reconstruct,
+            };
+            fluxes::pair_forces_into(&inp, &self.geometry, nb, &mut self.ws.pair_force, &mut self.ws.pair_power);
+            self.ws.force.resize(n, Vec3::zeros());
+            fluxes::gather_forces_into(nb, &self.ws.pair_force, &mut self.ws.force);
+        }
+        let diss = crate::par::chunked_sum(self.ws.pair_power.len(), |s| self.ws.pair_power[s]);
+        world.energy.flux_dissipation -= diss * dt;
+        // Damping and gravity (per particle), velocities at the half step.
+        let g = self.params.gravity;
+        let (cb, cg) = (self.params.boundary_damping, self.params.global_damping);
+        {
+            let force = &mut self.ws.force;
+            force.par_iter_mut().enumerate().for_each(|(i, f)| {
+                let c = cb * p.damping[i] + cg;
+                *f += g * p.mass[i] - p.velocity[i] * (c * p.mass[i]);
+            });
+        }
+        world.energy.damping +=
+            dt * crate::par::chunked_sum(n, |i| (cb * p.damping[i] + cg) * p.mass[i] * p.velocity[i].norm_squared());
+        world.energy.gravity_work += dt * crate::par::chunked_sum(n, |i| p.mass[i] * g.dot(&p.velocity[i]));
+        // Contact.
+        world.sphere_force = Vec3::zeros();
+        world.sphere_torque = Vec3::zeros();
+        if let Some(sp) = world.sphere.as_ref() {
+            let h_max = p.support_radius.iter().cloned().fold(0.0, f64::max);
+            self.neighbours.query_ball_into(&p.position, &sp.position, sp.radius + h_max, &mut self.ws.contact_list);
+            self.ws.contact_force.clear();
+            let cp = self.contact;
+            for &iu in &self.ws.contact_list {
+                let i = iu as usize;
+                let rc = p.support_radius[i];
+                let d = p.position[i] - sp.position;
+                let dist = d.norm();
+                let delta = sp.radius + rc - dist;
+                if delta <= 0.0 || dist == 0.0 {
+                    continue;
+                }
+                let nrm = d / dist;
+                let rstar = hertz::effective_radius(sp.radius, rc);
+                let fnm = hertz::normal_force(cp.penalty_factor, cp.effective_modulus, rstar, delta);
+                let vc = sp.velocity + sp.angular_velocity.cross(&(nrm * sp.radius));
+                let slip = p.velocity[i] - vc;
+                let ft = friction::friction_force(cp.friction, cp.slip_regularisation, fnm, &nrm, &slip, p.mass[i], dt);
+                self.ws.contact_force.push((iu, nrm * fnm, ft));
+                info.max_overlap = info.max_overlap.max(delta);
+            }
+            // Fixed order: ascending particle index.
+            for &(iu, fnv, ft) in &self.ws.contact_force {
+                let i = iu as usize;
+                let f = fnv + ft;
+                self.ws.force[i] += f;
+                let lever = (p.position[i] - sp.position).normalize() * sp.radius;
+                world.sphere_force -= f;
+                world.sphere_torque -= lever.cross(&f);
+                info.friction_force -= ft;
+                world.energy.contact_work += f.dot(&p.velocity[i]) * dt;
+            }
+            info.contacts = self.ws.contact_force.len() as u32;
+            info.contact_force = world.sphere_force;
+        }
+        // 6. Second half kick; the support takes what the fixed particles would have received.
+        {
+            let acc = &mut world.acceleration;
+            acc.resize(n, Vec3::zeros());
+            let force = &self.ws.force;
+            acc.par_iter_mut().zip(p.velocity.par_iter_mut()).enumerate().for_each(|(i, (a, v))| {
+                if p.fixed[i] {
+                    *a = Vec3::zeros();
+                    *v = Vec3::zeros();
+                } else {
+                    *a = force[i] / p.mass[i];
+                    *v += *a * (0.5 * dt);
+                }
+            });
+            let reaction = crate::par::chunked_sum_vec3(n, |i| if p.fixed[i] { force[i] } else { Vec3::zeros() });
+            world.support_impulse += reaction * dt;
+        }
+        if let Some(sp) = world.sphere.as_mut() {
+            sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);
+            sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
+        }
+        world.time = time;
+        world.steps += 1;
+        self.check_state(world)?;
+        // 7. Removal.
+        info.removed = removal::remove_failed(self, world)? as u32;
+        Ok(info)
+    }
+
+    /// Non-finite values, lost particles and non-positive volumes stop the run.
+    fn check_state(&self, world: &World) -> Result<(), StepError> {
+        let p = &world.particles;
+        let time = world.time;
+        let r = self.domain_radius;
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+            !(p.position[i].iter().all(|v| v.is_finite())
+                && p.velocity[i].iter().all(|v| v.is_finite())
+                && p.pressure[i].is_finite()
+                && p.stress_dev[i].is_finite()
+                && p.volume[i] > 0.0
+                && p.position[i].norm() < r)
+        });
+        if let Some(i) = bad {
+            let id = p.id[i];
+            if !p.position[i].iter().all(|v| v.is_finite()) {
+                return Err(StepError::NonFinite { id, field: "position", time });
+            }
+            if !p.velocity[i].iter().all(|v| v.is_finite()) {
+                return Err(StepError::NonFinite { id, field: "velocity", time });
+            }
+            if !p.pressure[i].is_finite() {
+                return Err(StepError::NonFinite { id, field: "pressure", time });
+            }
+            if !p.stress_dev[i].is_finite() {
+                return Err(StepError::NonFinite { id, field: "stress", time });
+            }
+            if p.volume[i] <= 0.0 || !p.volume[i].is_finite() {
+                return Err(StepError::Volume { id, volume: p.volume[i], time });
+            }
+            return Err(StepError::LeftDomain { id, distance: p.position[i].norm(), time });
+        }
+        Ok(())
+    }
+
+    /// Longitudinal wave speed of the target (m/s).
+    pub fn c_long(&self) -> f64 {
+        self.c_long
+    }
+
+    /// Kinetic energy of the target Σ ½ mᵢ|uᵢ|² (J), fixed order.
+    pub fn kinetic_energy(world: &World) -> f64 {
+        let p = &world.particles;
+        crate::par::chunked_sum(p.len(), |i| 0.5 * p.mass[i] * p.velocity[i].norm_squared())
+    }
+
+    /// Elastic energy Σ Vᵢ (s:s/4G + p²/2K) (J), fixed order.
+    pub fn elastic_energy(&self, world: &World) -> f64 {
+        let p = &world.particles;
+        let (g, k) = (self.material.shear_modulus(), self.material.bulk_modulus());
+        crate::par::chunked_sum(p.len(), |i| {
+            p.volume[i] * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k))
+        })
+    }
+}

@@ -1,0 +1,89 @@
+//! Conservation of mass, momentum and energy by the FVPM solver.
+mod common;
+use common::*;
+use fvpm::material::ModelName;
+use fvpm::math::Vec3;
+use fvpm::solver::{Solver, SolverParams};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn free_params() -> SolverParams {
+    SolverParams { gravity: Vec3::zeros(), ..Default::default() }
+}
+
+#[test]
+fn mass_and_momentum_conserved_to_round_off_in_a_free_block() {
+    let mat = ti64(ModelName::JohnsonCook, "");
+    let c = contact_for(&mat, 1.0, 0.0);
+    let mut p = block(6, 6, 6, 5.0e-6);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for v in p.velocity.iter_mut() {
+        *v = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 20.0;
+    }
+    let (mut w, mut s) = setup(p, mat, free_params(), c);
+    let m0 = w.particles.total_mass();
+    let p0 = w.particles.total_momentum();
+    let scale: f64 = w.particles.mass.iter().zip(&w.particles.velocity).map(|(m, v)| m * v.norm()).sum();
+    for _ in 0..200 {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+    }
+    let m1 = w.particles.total_mass();
+    assert_eq!(m0, m1, "mass must be exactly constant in the Lagrangian scheme");
+    let dp = (w.particles.total_momentum() - p0).norm() / scale;
+    assert!(dp < 1e-13, "momentum drift {dp:e} of Σ m|u| (> 1e-13)");
+}
+
+#[test]
+fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
+    // Elastic vibration: yield raised out of reach; kinetic + elastic + dissipated = const.
+    let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e12\n");
+    let c = contact_for(&mat, 1.0, 0.0);
+    let mut p = block(6, 6, 6, 5.0e-6);
+    // A smooth velocity field (two standing modes) plus noise.
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for (x, v) in p.position.iter().zip(p.velocity.iter_mut()) {
+        let k = std::f64::consts::PI / 30.0e-6;
+        *v = Vec3::new((k * x.y).sin(), (k * x.z).cos(), (k * x.x).sin()) * 5.0
+            + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+    }
+    let (mut w, mut s) = setup(p, mat, free_params(), c);
+    let e0 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
+    let mut worst = 0.0f64;
+    for _ in 0..1000 {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+        let e = Solver::kinetic_energy(&w) + s.elastic_energy(&w) + w.energy.flux_dissipation + w.energy.plastic_work;
+        worst = worst.max((e - e0).abs() / e0);
+    }
+    assert!(w.energy.plastic_work == 0.0, "the vibration must stay elastic");
+    assert!(w.energy.flux_dissipation > 0.0, "the Riemann flux must dissipate");
+    assert!(worst < 0.01, "energy balance error {worst:.4} > 1 % (dissipated {:.3e} J of {e0:.3e} J)", w.energy.flux_dissipation);
+}
+
+#[test]
+fn results_bitwise_identical_for_1_and_2_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+        pool.install(|| {
+            let mat = ti64(ModelName::JohnsonCook, "");
+            let c = contact_for(&mat, 1.0, 0.0);
+            let mut p = block(5, 5, 5, 5.0e-6);
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            for v in p.velocity.iter_mut() {
+                *v = Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 50.0;
+            }
+            let (mut w, mut s) = setup(p, mat, free_params(), c);
+            for _ in 0..50 {
+                let dt = s.stable_dt(&w);
+                s.step(&mut w, dt).expect("step");
+            }
+            (w.particles.position.clone(), w.particles.stress_dev.clone(), w.energy)
+        })
+    };
+    let a = run(1);
+    let b = run(2);
+    assert!(a.0.iter().zip(&b.0).all(|(x, y)| x.iter().zip(y.iter()).all(|(p, q)| p.to_bits() == q.to_bits())), "positions differ");
+    assert_eq!(a.1, b.1, "stresses differ");
+    assert_eq!(a.2, b.2, "energy books differ");
+}
