@@ -1,1 +1,789 @@
-//! case (in progress)
+//! Case files: what a user writes (`cases/*.toml`) and the fully resolved case a run uses.
+//!
+//! A case is read in two layers:
+//!
+//! 1. [`Case`] is what the file says. Every value is an `Option`; unknown keys are errors
+//!    (`#[serde(deny_unknown_fields)]` on every section, plus a walk against the schema that names
+//!    the dotted key path of the offending key).
+//! 2. [`ResolvedCase`] has every default written out. It is validated ([`validate`]) and is what a
+//!    run writes as `DIR/case.toml`; re-reading that file gives the same `ResolvedCase` again.
+//!
+//! Keys are snake_case, exactly as in the contract (`target.finest_spacing`, `erodent.angle_deg`).
+//! All quantities are SI (m, kg, s, Pa) unless the name carries a unit suffix (`_deg`).
+//!
+//! ## Geometry of the target (what the `target` keys mean)
+//!
+//! The target is a block with its top surface at `z = 0` and material at `z ≤ 0`. The finest level
+//! (level 0, spacing `Δx₀ = target.finest_spacing`) fills a box of lateral size
+//! `target.fine_width` (in x and in y, centred on `x = y = 0`) and depth `target.fine_depth`.
+//! Level `l` has spacing `Δx_l = 2ˡ·Δx₀` and surrounds the box of level `l − 1` with
+//! `target.buffer_layers` layers of its own spacing on the four sides and below. Every particle of
+//! level `l` has the support radius `h_l = κ·Δx_l`, `κ = target.kappa`.
+//!
+//! ## Errors
+//!
+//! Every error is an [`InputError`] `{ file, key, reason }` displayed as the contract's one line
+//! `file: key: reason`, e.g. `cases/x.toml: erodent.velocity: must be > 0, got -55`. TOML syntax
+//! errors use `line L, column C` as the key.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
+pub mod sweep;
+mod validate;
+
+pub use validate::{validate, CRATER_ALLOWANCE_DIAMETERS, KAPPA_MAX, KAPPA_MIN, MAX_LEVELS};
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+
+/// The three constitutive model names accepted by `target.model`, in the order of the study
+/// (linear hardening, Cowper-Symonds, Johnson-Cook). They match the kebab-case serde names of the
+/// material module's model enum.
+pub const MODEL_NAMES: [&str; 3] = ["linear-hardening", "cowper-symonds", "johnson-cook"];
+
+/// The built-in quickstart case (`cases/quickstart.toml`), run by `fvpm run` without a case file.
+pub const QUICKSTART: &str = include_str!("../../cases/quickstart.toml");
+
+/// The file label used in error messages and in `summary.json` for the built-in quickstart case.
+pub const QUICKSTART_LABEL: &str = "quickstart";
+
+// ---------------------------------------------------------------------------------------------
+// Layer 1: what the file says
+// ---------------------------------------------------------------------------------------------
+
+/// A case file as written: every value optional, unknown keys rejected.
+///
+/// See [`ResolvedCase`] for the meaning, unit and default of every key.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// `[target]`: the eroded block.
+    #[serde(default)]
+    pub target: TargetInput,
+    /// `[erodent]`: the impacting spheres.
+    #[serde(default)]
+    pub erodent: ErodentInput,
+    /// `[numerics]`: time stepping and output.
+    #[serde(default)]
+    pub numerics: NumericsInput,
+    /// `[steady]`: steady-state detection of the erosion rate.
+    #[serde(default)]
+    pub steady: SteadyInput,
+    /// `[material]`: free-form overrides of the material file (validated by the material loader).
+    #[serde(default)]
+    pub material: Option<toml::Table>,
+}
+
+/// `[target]` as written. Field meanings and defaults: [`Target`].
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetInput {
+    /// See [`Target::material`].
+    pub material: Option<String>,
+    /// See [`Target::model`].
+    pub model: Option<String>,
+    /// See [`Target::finest_spacing`] (m).
+    pub finest_spacing: Option<f64>,
+    /// See [`Target::levels`].
+    pub levels: Option<u32>,
+    /// See [`Target::kappa`] (dimensionless).
+    pub kappa: Option<f64>,
+    /// See [`Target::fine_width`] (m).
+    pub fine_width: Option<f64>,
+    /// See [`Target::fine_depth`] (m).
+    pub fine_depth: Option<f64>,
+    /// See [`Target::buffer_layers`].
+    pub buffer_layers: Option<u32>,
+    /// See [`Target::fixed_layers`].
+    pub fixed_layers: Option<u32>,
+    /// See [`Target::damping_layers`].
+    pub damping_layers: Option<u32>,
+    /// See [`Target::damping_rate`] (1/s).
+    pub damping_rate: Option<f64>,
+}
+
+/// `[erodent]` as written. Field meanings and defaults: [`Erodent`].
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErodentInput {
+    /// See [`Erodent::diameter`] (m).
+    pub diameter: Option<f64>,
+    /// See [`Erodent::density`] (kg/m³).
+    pub density: Option<f64>,
+    /// See [`Erodent::rigid`].
+    pub rigid: Option<bool>,
+    /// See [`Erodent::youngs_modulus`] (Pa).
+    pub youngs_modulus: Option<f64>,
+    /// See [`Erodent::poisson_ratio`].
+    pub poisson_ratio: Option<f64>,
+    /// See [`Erodent::velocity`] (m/s).
+    pub velocity: Option<f64>,
+    /// See [`Erodent::angle_deg`] (degrees).
+    pub angle_deg: Option<f64>,
+    /// See [`Erodent::friction`].
+    pub friction: Option<f64>,
+    /// See [`Erodent::impacts`].
+    pub impacts: Option<u32>,
+    /// See [`Erodent::seed`].
+    pub seed: Option<u64>,
+    /// See [`Erodent::spot_diameter`] (m).
+    pub spot_diameter: Option<f64>,
+    /// See [`Erodent::start_gap`] (m).
+    pub start_gap: Option<f64>,
+}
+
+/// `[numerics]` as written. Field meanings and defaults: [`Numerics`].
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsInput {
+    /// See [`Numerics::cfl`].
+    pub cfl: Option<f64>,
+    /// See [`Numerics::output_interval`] (steps).
+    pub output_interval: Option<u64>,
+    /// See [`Numerics::penalty_factor`].
+    pub penalty_factor: Option<f64>,
+    /// See [`Numerics::max_impact_time`] (s).
+    pub max_impact_time: Option<f64>,
+    /// See [`Numerics::relaxation_time`] (s).
+    pub relaxation_time: Option<f64>,
+    /// See [`Numerics::relaxation_damping`] (1/s).
+    pub relaxation_damping: Option<f64>,
+    /// See [`Numerics::geometry_tolerance`].
+    pub geometry_tolerance: Option<f64>,
+    /// See [`Numerics::threads`].
+    pub threads: Option<usize>,
+}
+
+/// `[steady]` as written. Field meanings and defaults: [`Steady`].
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SteadyInput {
+    /// See [`Steady::min_impacts`].
+    pub min_impacts: Option<u32>,
+    /// See [`Steady::early_stop`].
+    pub early_stop: Option<bool>,
+    /// See [`Steady::confidence`].
+    pub confidence: Option<f64>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Layer 2: every default written out
+// ---------------------------------------------------------------------------------------------
+
+/// A case with every default written out: what a run uses and writes as `DIR/case.toml`.
+///
+/// Serialising it with [`ResolvedCase::to_toml_string`] and parsing the result with
+/// [`parse_case_str`] gives back an equal value.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResolvedCase {
+    /// `[target]`: the eroded block.
+    pub target: Target,
+    /// `[erodent]`: the impacting spheres.
+    pub erodent: Erodent,
+    /// `[numerics]`: time stepping and output.
+    pub numerics: Numerics,
+    /// `[steady]`: steady-state detection.
+    pub steady: Steady,
+    /// `[material]`: overrides of the material file, free-form key paths such as
+    /// `johnson-cook.damage.d3 = 1.2`; empty by default. Validated by the material loader.
+    pub material: toml::Table,
+}
+
+/// `[target]`: material, model and the refined block of particles. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    /// Material file stem in `materials/` (a plain file stem, no path separators)
+    /// [`"ti-6al-4v"`].
+    pub material: String,
+    /// Constitutive model: one of [`MODEL_NAMES`] [`"johnson-cook"`].
+    pub model: String,
+    /// Particle spacing Δx₀ of the finest level, m [5.3e-6, the study's converged resolution].
+    pub finest_spacing: f64,
+    /// Number of refinement levels, 1 to [`MAX_LEVELS`]; level l has spacing 2ˡ·Δx₀ [3].
+    pub levels: u32,
+    /// Support radius factor κ: h = κ·Δx, dimensionless, in [[`KAPPA_MIN`], [`KAPPA_MAX`]]
+    /// [1.05]. Spheres of radius h around lattice points cover space only for κ ≥ √3/2 (half the
+    /// cube diagonal); 1.05 gives each particle its 6 face neighbours (distance Δx < h) but not the
+    /// 12 edge neighbours (√2·Δx > h), the sparsest stencil with a safe coverage margin.
+    pub kappa: f64,
+    /// Lateral size (in x and in y) of the finest box, centred on x = y = 0, m [1.2e-4].
+    pub fine_width: f64,
+    /// Depth of the finest box below the surface z = 0, m [5.0e-5].
+    pub fine_depth: f64,
+    /// Layers of each coarser level around the next finer box, on the four sides and below [6].
+    pub buffer_layers: u32,
+    /// Bottom layers of the coarsest level whose velocity is prescribed to zero [1].
+    pub fixed_layers: u32,
+    /// Outer layers of the coarsest level (sides and bottom) that absorb outgoing waves [2].
+    pub damping_layers: u32,
+    /// Damping rate in the absorbing layers, 1/s; 0 = automatic (chosen by the solver from the
+    /// wave transit time of the layers) [0.0].
+    pub damping_rate: f64,
+}
+
+impl Default for Target {
+    fn default() -> Self {
+        Target {
+            material: "ti-6al-4v".to_owned(),
+            model: "johnson-cook".to_owned(),
+            finest_spacing: 5.3e-6,
+            levels: 3,
+            kappa: 1.05,
+            fine_width: 1.2e-4,
+            fine_depth: 5.0e-5,
+            buffer_layers: 6,
+            fixed_layers: 1,
+            damping_layers: 2,
+            damping_rate: 0.0,
+        }
+    }
+}
+
+/// `[erodent]`: the spheres and the impact sequence. Defaults in brackets (a 100 µm SiC sphere
+/// at 55 m/s and 45°, as in the reference study).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Erodent {
+    /// Sphere diameter, m [1.0e-4].
+    pub diameter: f64,
+    /// Sphere density, kg/m³ [3100.0, SiC].
+    pub density: f64,
+    /// `true`: rigid sphere; `false`: [`Erodent::youngs_modulus`] and [`Erodent::poisson_ratio`]
+    /// enter the contact modulus E* [true].
+    pub rigid: bool,
+    /// Young's modulus of the sphere, Pa (used when not rigid) [410e9, SiC].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio of the sphere, in (0, 0.5) (used when not rigid) [0.17, SiC].
+    pub poisson_ratio: f64,
+    /// Impact speed, m/s, > 0 [55.0].
+    pub velocity: f64,
+    /// Impact angle from the surface, degrees, in (0, 90]; 90 is normal impact [45.0].
+    pub angle_deg: f64,
+    /// Coulomb friction coefficient μ between sphere and target, ≥ 0 [0.5].
+    pub friction: f64,
+    /// Number of impacts, ≥ 1 [200].
+    pub impacts: u32,
+    /// Seed of the impact-point sequence [1].
+    pub seed: u64,
+    /// Impact points are uniform in a disc of this diameter around the origin on the surface,
+    /// m, ≥ 0 [4.0e-5].
+    pub spot_diameter: f64,
+    /// Initial clearance between the sphere and the surface at the start of each impact, m, ≥ 0
+    /// [1.0e-6].
+    pub start_gap: f64,
+}
+
+impl Default for Erodent {
+    fn default() -> Self {
+        Erodent {
+            diameter: 1.0e-4,
+            density: 3100.0,
+            rigid: true,
+            youngs_modulus: 410e9,
+            poisson_ratio: 0.17,
+            velocity: 55.0,
+            angle_deg: 45.0,
+            friction: 0.5,
+            impacts: 200,
+            seed: 1,
+            spot_diameter: 4.0e-5,
+            start_gap: 1.0e-6,
+        }
+    }
+}
+
+/// `[numerics]`: time stepping, contact penalty and output. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    /// Courant number of the acoustic time step Δt = cfl·Δx/(c_L + v), in (0, 1] [0.3].
+    pub cfl: f64,
+    /// Steps between frames of `fields.vtkhdf`; 0 = one frame at the end of each impact [0].
+    pub output_interval: u64,
+    /// Multiplier k_p ≥ 1 of the Hertz-based penalty stiffness [1.0].
+    pub penalty_factor: f64,
+    /// Time-out of one impact, s, > 0 [1.0e-6].
+    pub max_impact_time: f64,
+    /// Duration of the damped relaxation phase after each impact, s, ≥ 0 [2.0e-7].
+    pub relaxation_time: f64,
+    /// Velocity damping rate during relaxation, 1/s, ≥ 0; 0 = automatic [0.0].
+    pub relaxation_damping: f64,
+    /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
+    /// particle's interaction vectors; 0 = re-evaluate every step [0.0].
+    pub geometry_tolerance: f64,
+    /// Worker threads of the solver's pool; 0 = all cores [0].
+    pub threads: usize,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            cfl: 0.3,
+            output_interval: 0,
+            penalty_factor: 1.0,
+            max_impact_time: 1.0e-6,
+            relaxation_time: 2.0e-7,
+            relaxation_damping: 0.0,
+            geometry_tolerance: 0.0,
+            threads: 0,
+        }
+    }
+}
+
+/// `[steady]`: detection of the steady erosion rate. Defaults in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Steady {
+    /// Fewest impacts in the steady part before a rate is reported, ≥ 2 (a slope needs two
+    /// points) [20].
+    pub min_impacts: u32,
+    /// Stop the run once the rate is steady and its confidence interval is settled [false].
+    pub early_stop: bool,
+    /// Confidence level of the reported interval, in (0, 1) [0.95].
+    pub confidence: f64,
+}
+
+impl Default for Steady {
+    fn default() -> Self {
+        Steady { min_impacts: 20, early_stop: false, confidence: 0.95 }
+    }
+}
+
+impl ResolvedCase {
+    /// The constitutive model name, one of [`MODEL_NAMES`] (validated).
+    pub fn model_name(&self) -> &str {
+        &self.target.model
+    }
+
+    /// The case as TOML text with every key written out: the content of a run's `case.toml`.
+    pub fn to_toml_string(&self) -> Result<String, InputError> {
+        toml::to_string(self)
+            .map_err(|e| InputError::new("case.toml", "case", format!("cannot be written as TOML: {e}")))
+    }
+
+    /// The case as a TOML table (every key present).
+    pub fn to_table(&self) -> Result<toml::Table, InputError> {
+        toml::Table::try_from(self)
+            .map_err(|e| InputError::new("case.toml", "case", format!("cannot be written as TOML: {e}")))
+    }
+
+    /// A copy with the value at `key_path` replaced (see [`apply_override`]), resolved and
+    /// validated again. `file_label` names the source of the override in errors.
+    pub fn with_override(
+        &self,
+        key_path: &str,
+        value: toml::Value,
+        file_label: &str,
+    ) -> Result<ResolvedCase, InputError> {
+        let mut table = self.to_table()?;
+        apply_override(&mut table, key_path, value)
+            .map_err(|reason| InputError::new(file_label, key_path, reason))?;
+        resolve_table(table, file_label, None)
+    }
+
+    /// The erodent's mass m = ρ·π·d³/6, kg.
+    pub fn erodent_mass(&self) -> f64 {
+        self.erodent.density * std::f64::consts::PI * self.erodent.diameter.powi(3) / 6.0
+    }
+}
+
+impl Case {
+    /// Fills every missing value with its default ([`Target::default`], [`Erodent::default`],
+    /// [`Numerics::default`], [`Steady::default`], empty material overrides). Does not validate.
+    pub fn resolve(self) -> ResolvedCase {
+        let (t, dt) = (self.target, Target::default());
+        let (e, de) = (self.erodent, Erodent::default());
+        let (n, dn) = (self.numerics, Numerics::default());
+        let (s, ds) = (self.steady, Steady::default());
+        ResolvedCase {
+            target: Target {
+                material: t.material.unwrap_or(dt.material),
+                model: t.model.unwrap_or(dt.model),
+                finest_spacing: t.finest_spacing.unwrap_or(dt.finest_spacing),
+                levels: t.levels.unwrap_or(dt.levels),
+                kappa: t.kappa.unwrap_or(dt.kappa),
+                fine_width: t.fine_width.unwrap_or(dt.fine_width),
+                fine_depth: t.fine_depth.unwrap_or(dt.fine_depth),
+                buffer_layers: t.buffer_layers.unwrap_or(dt.buffer_layers),
+                fixed_layers: t.fixed_layers.unwrap_or(dt.fixed_layers),
+                damping_layers: t.damping_layers.unwrap_or(dt.damping_layers),
+                damping_rate: t.damping_rate.unwrap_or(dt.damping_rate),
+            },
+            erodent: Erodent {
+                diameter: e.diameter.unwrap_or(de.diameter),
+                density: e.density.unwrap_or(de.density),
+                rigid: e.rigid.unwrap_or(de.rigid),
+                youngs_modulus: e.youngs_modulus.unwrap_or(de.youngs_modulus),
+                poisson_ratio: e.poisson_ratio.unwrap_or(de.poisson_ratio),
+                velocity: e.velocity.unwrap_or(de.velocity),
+                angle_deg: e.angle_deg.unwrap_or(de.angle_deg),
+                friction: e.friction.unwrap_or(de.friction),
+                impacts: e.impacts.unwrap_or(de.impacts),
+                seed: e.seed.unwrap_or(de.seed),
+                spot_diameter: e.spot_diameter.unwrap_or(de.spot_diameter),
+                start_gap: e.start_gap.unwrap_or(de.start_gap),
+            },
+            numerics: Numerics {
+                cfl: n.cfl.unwrap_or(dn.cfl),
+                output_interval: n.output_interval.unwrap_or(dn.output_interval),
+                penalty_factor: n.penalty_factor.unwrap_or(dn.penalty_factor),
+                max_impact_time: n.max_impact_time.unwrap_or(dn.max_impact_time),
+                relaxation_time: n.relaxation_time.unwrap_or(dn.relaxation_time),
+                relaxation_damping: n.relaxation_damping.unwrap_or(dn.relaxation_damping),
+                geometry_tolerance: n.geometry_tolerance.unwrap_or(dn.geometry_tolerance),
+                threads: n.threads.unwrap_or(dn.threads),
+            },
+            steady: Steady {
+                min_impacts: s.min_impacts.unwrap_or(ds.min_impacts),
+                early_stop: s.early_stop.unwrap_or(ds.early_stop),
+                confidence: s.confidence.unwrap_or(ds.confidence),
+            },
+            material: self.material.unwrap_or_default(),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading
+// ---------------------------------------------------------------------------------------------
+
+/// Reads, resolves and validates a case file. Errors name `path` as given.
+pub fn load_case(path: &Path) -> Result<ResolvedCase, InputError> {
+    let label = path.display().to_string();
+    let text = read_input_file(path, &label)?;
+    parse_case_str(&text, &label)
+}
+
+/// The built-in quickstart case ([`QUICKSTART`]), resolved and validated.
+pub fn quickstart() -> Result<ResolvedCase, InputError> {
+    parse_case_str(QUICKSTART, QUICKSTART_LABEL)
+}
+
+/// Parses, resolves and validates case text; `file_label` is the file named in errors.
+///
+/// Errors: syntax errors as `file: line L, column C: message`; unknown keys as
+/// `file: section.key: unknown key (...)`; wrong types as `file: section.key: invalid type ...`;
+/// range checks as in [`validate`].
+pub fn parse_case_str(text: &str, file_label: &str) -> Result<ResolvedCase, InputError> {
+    let table = parse_table(text, file_label)?;
+    resolve_table(table, file_label, Some(text))
+}
+
+/// Reads a UTF-8 input file; a missing or unreadable file is an [`InputError`] with key
+/// `file`.
+pub(crate) fn read_input_file(path: &Path, label: &str) -> Result<String, InputError> {
+    std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(label, "file", format!("cannot be read: {}", one_line(&e.to_string()))))
+}
+
+/// Parses TOML text into a table; syntax errors are located by line and column.
+pub(crate) fn parse_table(text: &str, file_label: &str) -> Result<toml::Table, InputError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        let key = match e.span() {
+            Some(span) => line_column(text, span.start),
+            None => "syntax".to_owned(),
+        };
+        InputError::new(file_label, key, one_line(e.message()))
+    })
+}
+
+/// Checks a case table for unknown keys, deserialises, resolves and validates it. With `text`
+/// (the source of `table`), type errors also carry their line and column.
+pub(crate) fn resolve_table(
+    table: toml::Table,
+    file_label: &str,
+    text: Option<&str>,
+) -> Result<ResolvedCase, InputError> {
+    check_unknown_keys(&table, file_label)?;
+    let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+        // Deserialising from a span-less value appends "in `a.b`" naming the key path.
+        let shown = e.to_string();
+        let key = shown
+            .lines()
+            .rev()
+            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
+            .map(str::to_owned)
+            .unwrap_or_else(|| "case".to_owned());
+        let mut reason = one_line(e.message());
+        if let Some(text) = text {
+            if let Err(located) = toml::from_str::<Case>(text) {
+                if let Some(span) = located.span() {
+                    reason = format!("{reason} ({})", line_column(text, span.start));
+                }
+            }
+        }
+        InputError::new(file_label, key, reason)
+    })?;
+    let resolved = case.resolve();
+    validate(&resolved, file_label)?;
+    Ok(resolved)
+}
+
+/// The schema as a table: every key of a resolved case with its default value.
+fn schema() -> toml::Table {
+    // A derived `Serialize` of plain numbers, strings and booleans cannot fail.
+    toml::Table::try_from(ResolvedCase::default()).unwrap_or_default()
+}
+
+/// Rejects keys that are not in the schema (below `material`, anything goes).
+fn check_unknown_keys(table: &toml::Table, file_label: &str) -> Result<(), InputError> {
+    fn walk(user: &toml::Table, schema: &toml::Table, prefix: &str, file: &str) -> Result<(), InputError> {
+        for (key, value) in user {
+            let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+            if path == "material" {
+                continue;
+            }
+            match schema.get(key) {
+                None => {
+                    let known: Vec<&str> = schema.keys().map(String::as_str).collect();
+                    return Err(InputError::new(
+                        file,
+                        path,
+                        format!("unknown key (expected one of: {})", known.join(", ")),
+                    ));
+                }
+                Some(toml::Value::Table(sub_schema)) => {
+                    if let toml::Value::Table(sub_user) = value {
+                        walk(sub_user, sub_schema, &path, file)?;
+                    }
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(())
+    }
+    walk(table, &schema(), "", file_label)
+}
+
+/// Sets `value` at the dotted `key_path` in a case table (as parsed from a case file), creating
+/// missing sections. This is how sweeps vary a case.
+///
+/// Paths outside `material` must be keys of the case schema (`erodent.angle_deg`); paths below
+/// `material` are free-form (`material.johnson-cook.damage.d3`) and are checked later by the
+/// material loader. Types and ranges are checked when the table is resolved. Returns the reason
+/// when the path is not a valid key path.
+pub fn apply_override(table: &mut toml::Table, key_path: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = key_path.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("`{key_path}` is not a dotted key path"));
+    }
+    if parts[0] == "material" {
+        if parts.len() < 2 {
+            return Err("a material override needs a key below `material`, e.g. material.johnson-cook.damage.d3"
+                .to_owned());
+        }
+    } else {
+        let schema = schema();
+        let mut node = &schema;
+        for (i, part) in parts.iter().enumerate() {
+            let last = i + 1 == parts.len();
+            match (node.get(*part), last) {
+                (Some(toml::Value::Table(sub)), false) => node = sub,
+                (Some(toml::Value::Table(_)), true) => {
+                    return Err(format!("`{key_path}` is a section, not a key"));
+                }
+                (Some(_), true) => {}
+                _ => return Err("unknown key path".to_owned()),
+            }
+        }
+    }
+    let (leaf, sections) = match parts.split_last() {
+        Some(split) => split,
+        None => return Err(format!("`{key_path}` is not a dotted key path")),
+    };
+    let mut node = table;
+    let mut walked = String::new();
+    for part in sections {
+        if !walked.is_empty() {
+            walked.push('.');
+        }
+        walked.push_str(part);
+        let entry = node
+            .entry((*part).to_owned())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(format!("`{walked}` is a value, not a section")),
+        };
+    }
+    node.insert((*leaf).to_owned(), value);
+    Ok(())
+}
+
+/// `line L, column C` (1-based, columns in characters) of a byte offset in `text`.
+pub(crate) fn line_column(text: &str, offset: usize) -> String {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    format!("line {line}, column {column}")
+}
+
+/// Collapses a possibly multi-line message into one line (the contract's one stderr line).
+pub(crate) fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// A number formatted for error messages: integers without a decimal point (`-55`), small and
+/// large magnitudes in exponent form (`5.3e-6`), others as the shortest round-trip decimal.
+pub(crate) fn fmt_num(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if v == v.trunc() && a < 1e15 {
+        format!("{v}")
+    } else if (1e-3..1e6).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> InputError {
+        match parse_case_str(text, "t.toml") {
+            Ok(c) => panic!("expected an error for {text:?}, got {c:?}"),
+            Err(e) => e,
+        }
+    }
+
+    #[test]
+    fn empty_file_resolves_to_all_defaults() {
+        let c = parse_case_str("", "t.toml");
+        assert_eq!(c, Ok(ResolvedCase::default()));
+    }
+
+    #[test]
+    fn resolved_case_round_trips_through_its_toml() {
+        let mut c = parse_case_str(
+            "[target]\nmodel = \"cowper-symonds\"\nfinest_spacing = 7.1e-6\n\
+             [erodent]\nangle_deg = 30\nseed = 987654321\n\
+             [material.johnson-cook.damage]\nd3 = 1.2\n",
+            "t.toml",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        c.numerics.geometry_tolerance = 0.1 + 0.2; // a value with a long decimal expansion
+        let text = c.to_toml_string().unwrap_or_else(|e| panic!("{e}"));
+        let back = parse_case_str(&text, "case.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back, c, "re-read case.toml differs:\n{text}");
+        // Every key is written out.
+        for key in ["finest_spacing", "kappa", "start_gap", "relaxation_damping", "confidence", "d3"] {
+            assert!(text.contains(key), "`{key}` missing from resolved TOML:\n{text}");
+        }
+    }
+
+    #[test]
+    fn resolved_toml_has_every_schema_key_so_case_and_resolved_agree() {
+        // Deserialising the full default table as a `Case` exercises every Option field: a key
+        // present in `ResolvedCase` but missing from `Case` would be rejected as unknown.
+        let table = schema();
+        let case: Case = toml::Value::Table(table.clone()).try_into().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(case.resolve(), ResolvedCase::default());
+        assert_eq!(table.len(), 5, "sections: {:?}", table.keys().collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn integer_values_are_accepted_for_real_keys() {
+        let c = parse_case_str("[erodent]\nvelocity = 80\nangle_deg = 90\n", "t.toml").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((c.erodent.velocity, c.erodent.angle_deg), (80.0, 90.0));
+    }
+
+    #[test]
+    fn syntax_error_is_located_by_line_and_column() {
+        let e = err("[target]\nlevels = = 3\n");
+        assert_eq!(e.file, "t.toml");
+        assert!(e.key.starts_with("line 2, column"), "{e}");
+    }
+
+    #[test]
+    fn unknown_nested_key_names_its_dotted_path() {
+        let e = err("[erodent]\nvelocty = 3.0\n");
+        assert_eq!(e.key, "erodent.velocty", "{e}");
+        assert!(e.reason.starts_with("unknown key"), "{e}");
+        let e = err("colour = 1\n");
+        assert_eq!(e.key, "colour", "{e}");
+    }
+
+    #[test]
+    fn wrong_type_names_key_and_location() {
+        let e = err("[erodent]\n\nvelocity = \"fast\"\n");
+        assert_eq!(e.key, "erodent.velocity", "{e}");
+        assert!(e.reason.contains("line 3, column 12"), "{e}");
+        let e = err("[target]\nlevels = 2.5\n");
+        assert_eq!(e.key, "target.levels", "{e}");
+    }
+
+    #[test]
+    fn negative_velocity_matches_the_contract_message() {
+        let e = err("[erodent]\nvelocity = -55\n");
+        assert_eq!(e.to_string(), "t.toml: erodent.velocity: must be > 0, got -55");
+    }
+
+    #[test]
+    fn override_sets_schema_and_material_paths() {
+        let mut t = toml::Table::new();
+        apply_override(&mut t, "erodent.angle_deg", toml::Value::Integer(15)).unwrap_or_else(|e| panic!("{e}"));
+        apply_override(&mut t, "material.johnson-cook.damage.d3", toml::Value::Float(1.2))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let c = resolve_table(t, "t", None).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(c.erodent.angle_deg, 15.0);
+        let d3 = c
+            .material
+            .get("johnson-cook")
+            .and_then(|v| v.get("damage"))
+            .and_then(|v| v.get("d3"))
+            .and_then(toml::Value::as_float);
+        assert_eq!(d3, Some(1.2));
+    }
+
+    #[test]
+    fn override_rejects_unknown_paths_and_sections() {
+        let mut t = toml::Table::new();
+        for bad in ["erodent.angle", "erodent", "wind.speed", "material", "erodent..x", ""] {
+            assert!(apply_override(&mut t, bad, toml::Value::Integer(1)).is_err(), "{bad:?} accepted");
+        }
+        assert!(t.is_empty(), "a rejected override changed the table: {t:?}");
+    }
+
+    #[test]
+    fn with_override_revalidates() {
+        let c = ResolvedCase::default();
+        let e = c.with_override("erodent.angle_deg", toml::Value::Float(95.0), "s.toml");
+        assert_eq!(e.map_err(|e| e.key), Err("erodent.angle_deg".to_owned()));
+        let ok = c.with_override("erodent.impacts", toml::Value::Integer(3), "s.toml");
+        assert_eq!(ok.map(|c| c.erodent.impacts), Ok(3));
+    }
+
+    #[test]
+    fn line_column_counts_characters() {
+        assert_eq!(line_column("ab\ncdé = x", 9), "line 2, column 6");
+        assert_eq!(line_column("", 5), "line 1, column 1");
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(fmt_num(-55.0), "-55");
+        assert_eq!(fmt_num(5.3e-6), "5.3e-6");
+        assert_eq!(fmt_num(0.5), "0.5");
+        assert_eq!(fmt_num(f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn quickstart_is_valid() {
+        let q = quickstart().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(q.erodent.impacts, 1);
+        assert_eq!(q.model_name(), "johnson-cook");
+    }
+}
