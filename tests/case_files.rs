@@ -80,7 +80,7 @@ fn check_prints_a_resolved_case_that_re_reads_to_the_same_case() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.stderr.is_empty(), "check wrote to stderr: {}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    for needle in ["finest_spacing = 1e-5", "kappa", "[steady]", "# particles: ~"] {
+    for needle in ["finest_spacing = 1e-5", "youngs_modulus = 4.1e11", "kappa", "[steady]", "# particles: ~"] {
         assert!(stdout.contains(needle), "check output lacks {needle:?}:\n{stdout}");
     }
     let reread = fvpm::case::parse_case_str(&stdout, "stdout");

@@ -360,9 +360,30 @@ impl ResolvedCase {
     }
 
     /// The case as TOML text with every key written out: the content of a run's `case.toml`.
+    ///
+    /// Floats are written in the shortest form that reads back to the same value, with an
+    /// exponent for small and large magnitudes (`finest_spacing = 5.3e-6`,
+    /// `youngs_modulus = 4.1e11`).
     pub fn to_toml_string(&self) -> Result<String, InputError> {
-        toml::to_string(self)
-            .map_err(|e| InputError::new("case.toml", "case", format!("cannot be written as TOML: {e}")))
+        let raw = toml::to_string(self)
+            .map_err(|e| InputError::new("case.toml", "case", format!("cannot be written as TOML: {e}")))?;
+        if raw.contains("'''") || raw.contains("\"\"\"") {
+            return Ok(raw); // multi-line strings: leave every line as toml wrote it
+        }
+        let mut out = String::with_capacity(raw.len());
+        for line in raw.lines() {
+            match line.split_once(" = ") {
+                Some((key, value)) if value.contains('.') && !value.contains(['"', '\'', '[', '{']) => {
+                    match value.parse::<f64>() {
+                        Ok(v) => out.push_str(&format!("{key} = {}", toml_float(v))),
+                        Err(_) => out.push_str(line),
+                    }
+                }
+                _ => out.push_str(line),
+            }
+            out.push('\n');
+        }
+        Ok(out)
     }
 
     /// The case as a TOML table (every key present).
@@ -632,6 +653,26 @@ pub(crate) fn one_line(message: &str) -> String {
     message.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
+/// A float as a TOML float literal: exponent form below 1e-3 and from 1e6 in magnitude
+/// (`5.3e-6`, `4.1e11`), else decimal with at least one fractional digit (`3100.0`, `0.17`).
+/// Both are the shortest digits that read back to the same `f64`.
+fn toml_float(v: f64) -> String {
+    if v.is_nan() {
+        return "nan".to_owned();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".to_owned() } else { "-inf".to_owned() };
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        format!("{v:e}")
+    } else if v == v.trunc() {
+        format!("{v:.1}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// A number formatted for error messages: integers without a decimal point (`-55`), small and
 /// large magnitudes in exponent form (`5.3e-6`), others as the shortest round-trip decimal.
 pub(crate) fn fmt_num(v: f64) -> String {
@@ -764,6 +805,18 @@ mod tests {
         assert_eq!(e.map_err(|e| e.key), Err("erodent.angle_deg".to_owned()));
         let ok = c.with_override("erodent.impacts", toml::Value::Integer(3), "s.toml");
         assert_eq!(ok.map(|c| c.erodent.impacts), Ok(3));
+    }
+
+    #[test]
+    fn toml_floats_read_back_exactly() {
+        for v in [5.3e-6, 410e9, 3100.0, 0.17, 0.0, -55.0, 0.1 + 0.2, 1.0e-300, f64::MAX, 123456.789] {
+            let text = format!("x = {}", toml_float(v));
+            let back = text.parse::<toml::Table>().ok().and_then(|t| t.get("x").and_then(toml::Value::as_float));
+            assert_eq!(back, Some(v), "{text}");
+        }
+        assert_eq!(toml_float(5.3e-6), "5.3e-6");
+        assert_eq!(toml_float(410e9), "4.1e11");
+        assert_eq!(toml_float(3100.0), "3100.0");
     }
 
     #[test]

@@ -169,6 +169,7 @@ impl SweepArgs {
 
 /// `fvpm correlations`: either impact conditions, or `--run DIR` for a finished run's impacts.
 #[derive(Debug, Clone, PartialEq, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct CorrelationsArgs {
     /// Impact speed, m/s.
     #[arg(long, value_name = "M_PER_S", conflicts_with = "run", required_unless_present = "run")]
@@ -276,6 +277,12 @@ mod tests {
         }
         assert!(parse(&["fvpm", "check", "x.toml", "--geometry", "--json"]).is_ok());
         assert!(parse(&["fvpm", "correlations", "--velocity", "55", "--angle-deg", "30"]).is_ok());
+        // A negative value reaches validation (exit 2 with the flag named), not clap's parser.
+        let cli = parse(&["fvpm", "correlations", "--velocity", "-3", "--angle-deg", "30"]);
+        match cli.map(|c| dispatch(&c)) {
+            Ok(Err(crate::error::FvpmError::Input(e))) => assert_eq!(e.key, "--velocity", "{e}"),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
