@@ -1,1 +1,3 @@
 //! run (in progress)
+
+pub mod steady;

@@ -1,0 +1,531 @@
+//! `checkpoint.h5`: the full solver state for `--resume`, written atomically.
+//!
+//! # Layout (format `fvpm-checkpoint`, version 1)
+//!
+//! Root attributes `format = "fvpm-checkpoint"` (variable-length UTF-8) and `version = 1`
+//! (i64), then one dataset per [`Particles`] field, `n` rows each, stored with the field's own
+//! type so every `f64` keeps its exact bit pattern:
+//!
+//! | dataset | shape | type | field |
+//! |---|---|---|---|
+//! | `particles/id` | n | u64 | `id` |
+//! | `particles/level` | n | u8 | `level` |
+//! | `particles/position`, `particles/velocity` | n × 3 | f64 | `Vec3` x, y, z |
+//! | `particles/spacing`, `support_radius`, `volume`, `mass`, `density`, `pressure`, `damping` | n | f64 | same name |
+//! | `particles/stress_dev` | n × 6 | f64 | `SymTensor3` xx, yy, zz, xy, yz, xz |
+//! | `particles/plastic` | n × 5 | f64 | `PlasticState` eqps, eqps_rate, damage, plastic_work, peak_von_mises |
+//! | `particles/fixed` | n | u8 | `fixed` (0/1) |
+//! | `state_json` | scalar | variable-length UTF-8 | the rest of the run's state, JSON from the caller |
+//!
+//! The file is built as `<path>.tmp-<pid>`, `fsync`ed and renamed onto `path`
+//! ([`super::atomic`]), so `checkpoint.h5` is always either the previous or the new complete
+//! checkpoint. [`read_checkpoint`] validates everything it reads and never panics: a file that
+//! is not HDF5 or is truncated, has a missing or different format/version, lacks a dataset or
+//! has datasets of inconsistent length gives a [`CheckpointError`] displayed as `path: reason`.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
+use super::atomic::write_atomic_with;
+use crate::math::{SymTensor3, Vec3};
+use crate::particles::{Particles, PlasticState};
+use hdf5::types::VarLenUnicode;
+use hdf5::{File, Group, H5Type};
+use std::path::Path;
+
+/// Value of the root `format` attribute.
+pub const CHECKPOINT_FORMAT: &str = "fvpm-checkpoint";
+/// Layout version written, and the only one read.
+pub const CHECKPOINT_VERSION: i64 = 1;
+
+/// Why a checkpoint could not be written or read. Every variant names the file; `Display` is
+/// `path: reason`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CheckpointError {
+    /// Not an HDF5 file, a truncated one, or unreadable.
+    #[error("{path}: cannot open as HDF5 (not an HDF5 file, or truncated): {reason}")]
+    Open {
+        /// The checkpoint file.
+        path: String,
+        /// The HDF5 library's message.
+        reason: String,
+    },
+    /// HDF5, but the `format` attribute is missing or not `fvpm-checkpoint`.
+    #[error("{path}: not an fvpm checkpoint: {reason}")]
+    Format {
+        /// The checkpoint file.
+        path: String,
+        /// What was found instead.
+        reason: String,
+    },
+    /// The `version` attribute is missing or is not the one this build reads.
+    #[error("{path}: checkpoint version {found}, this build reads version {expected}")]
+    Version {
+        /// The checkpoint file.
+        path: String,
+        /// Version found (`"missing"` when absent).
+        found: String,
+        /// [`CHECKPOINT_VERSION`].
+        expected: i64,
+    },
+    /// A dataset is missing or cannot be read with the expected type.
+    #[error("{path}: dataset {name}: {reason}")]
+    Dataset {
+        /// The checkpoint file.
+        path: String,
+        /// Dataset path inside the file.
+        name: String,
+        /// What went wrong.
+        reason: String,
+    },
+    /// Datasets disagree on the number of particles or have the wrong width.
+    #[error("{path}: dataset {name} has shape {found:?}, expected {expected:?}")]
+    Shape {
+        /// The checkpoint file.
+        path: String,
+        /// Dataset path inside the file.
+        name: String,
+        /// Shape found.
+        found: Vec<usize>,
+        /// Shape expected.
+        expected: Vec<usize>,
+    },
+    /// Writing failed (the previous checkpoint, if any, is unchanged).
+    #[error("{path}: cannot write checkpoint: {reason}")]
+    Write {
+        /// The checkpoint file.
+        path: String,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+impl CheckpointError {
+    /// The file the error is about.
+    pub fn path(&self) -> &str {
+        match self {
+            CheckpointError::Open { path, .. }
+            | CheckpointError::Format { path, .. }
+            | CheckpointError::Version { path, .. }
+            | CheckpointError::Dataset { path, .. }
+            | CheckpointError::Shape { path, .. }
+            | CheckpointError::Write { path, .. } => path,
+        }
+    }
+}
+
+impl From<CheckpointError> for crate::error::FvpmError {
+    fn from(e: CheckpointError) -> Self {
+        let path = e.path().to_string();
+        let full = e.to_string();
+        let reason = full.strip_prefix(&format!("{path}: ")).unwrap_or(&full).to_string();
+        crate::error::FvpmError::Io { path, reason }
+    }
+}
+
+/// Writes `particles` and the caller's `state_json` to `path` atomically (module docs).
+pub fn write_checkpoint(
+    path: &Path,
+    particles: &Particles,
+    state_json: &str,
+) -> Result<(), CheckpointError> {
+    let shown = path.display().to_string();
+    let n = particles.len();
+    let lens = [
+        ("id", particles.id.len()),
+        ("level", particles.level.len()),
+        ("velocity", particles.velocity.len()),
+        ("spacing", particles.spacing.len()),
+        ("support_radius", particles.support_radius.len()),
+        ("volume", particles.volume.len()),
+        ("mass", particles.mass.len()),
+        ("density", particles.density.len()),
+        ("pressure", particles.pressure.len()),
+        ("stress_dev", particles.stress_dev.len()),
+        ("plastic", particles.plastic.len()),
+        ("fixed", particles.fixed.len()),
+        ("damping", particles.damping.len()),
+    ];
+    if let Some((name, len)) = lens.iter().find(|(_, l)| *l != n) {
+        return Err(CheckpointError::Write {
+            path: shown,
+            reason: format!("particle field {name} has {len} entries, position has {n}"),
+        });
+    }
+    let state: VarLenUnicode = state_json.parse().map_err(|e| CheckpointError::Write {
+        path: shown.clone(),
+        reason: format!("state JSON is not storable as an HDF5 string: {e}"),
+    })?;
+    write_atomic_with(path, |tmp| -> Result<(), hdf5::Error> {
+        let f = File::create(tmp)?;
+        let fmt: VarLenUnicode =
+            CHECKPOINT_FORMAT.parse().map_err(|e| hdf5::Error::from(format!("{e}").as_str()))?;
+        f.new_attr::<VarLenUnicode>().create("format")?.write_scalar(&fmt)?;
+        f.new_attr::<i64>().create("version")?.write_scalar(&CHECKPOINT_VERSION)?;
+        let g = f.create_group("particles")?;
+        write_1d(&g, "id", &particles.id)?;
+        write_1d(&g, "level", &particles.level)?;
+        write_2d(&g, "position", &vec3_rows(&particles.position))?;
+        write_2d(&g, "velocity", &vec3_rows(&particles.velocity))?;
+        write_1d(&g, "spacing", &particles.spacing)?;
+        write_1d(&g, "support_radius", &particles.support_radius)?;
+        write_1d(&g, "volume", &particles.volume)?;
+        write_1d(&g, "mass", &particles.mass)?;
+        write_1d(&g, "density", &particles.density)?;
+        write_1d(&g, "pressure", &particles.pressure)?;
+        let s: Vec<[f64; 6]> = particles.stress_dev.iter().map(|t| t.0).collect();
+        write_2d(&g, "stress_dev", &s)?;
+        let h: Vec<[f64; 5]> = particles
+            .plastic
+            .iter()
+            .map(|p| [p.eqps, p.eqps_rate, p.damage, p.plastic_work, p.peak_von_mises])
+            .collect();
+        write_2d(&g, "plastic", &h)?;
+        let fixed: Vec<u8> = particles.fixed.iter().map(|b| u8::from(*b)).collect();
+        write_1d(&g, "fixed", &fixed)?;
+        write_1d(&g, "damping", &particles.damping)?;
+        f.new_dataset::<VarLenUnicode>().create("state_json")?.write_scalar(&state)?;
+        f.close()
+    })
+    .map_err(|e| CheckpointError::Write { path: shown, reason: e.reason })
+}
+
+/// Reads a checkpoint written by [`write_checkpoint`]: the particles and the state JSON.
+pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointError> {
+    let shown = path.display().to_string();
+    let f = File::open(path)
+        .map_err(|e| CheckpointError::Open { path: shown.clone(), reason: e.to_string() })?;
+    let fmt = f
+        .attr("format")
+        .and_then(|a| a.read_scalar::<VarLenUnicode>())
+        .map_err(|e| CheckpointError::Format {
+            path: shown.clone(),
+            reason: format!("no readable `format` attribute ({e})"),
+        })?;
+    if fmt.as_str() != CHECKPOINT_FORMAT {
+        return Err(CheckpointError::Format {
+            path: shown,
+            reason: format!("format attribute is {:?}, expected {CHECKPOINT_FORMAT:?}", fmt.as_str()),
+        });
+    }
+    let version = f.attr("version").and_then(|a| a.read_scalar::<i64>()).map_err(|_| {
+        CheckpointError::Version {
+            path: shown.clone(),
+            found: "missing".into(),
+            expected: CHECKPOINT_VERSION,
+        }
+    })?;
+    if version != CHECKPOINT_VERSION {
+        return Err(CheckpointError::Version {
+            path: shown,
+            found: version.to_string(),
+            expected: CHECKPOINT_VERSION,
+        });
+    }
+    let r = Reader { path: &shown };
+    let g = f.group("particles").map_err(|e| CheckpointError::Dataset {
+        path: shown.clone(),
+        name: "particles".into(),
+        reason: format!("missing group ({e})"),
+    })?;
+    let position = r.rows::<3>(&g, "position", None)?;
+    let n = position.len();
+    let ps = Particles {
+        id: r.column(&g, "id", n)?,
+        level: r.column(&g, "level", n)?,
+        position: position.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        velocity: r.rows::<3>(&g, "velocity", Some(n))?.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        spacing: r.column(&g, "spacing", n)?,
+        support_radius: r.column(&g, "support_radius", n)?,
+        volume: r.column(&g, "volume", n)?,
+        mass: r.column(&g, "mass", n)?,
+        density: r.column(&g, "density", n)?,
+        pressure: r.column(&g, "pressure", n)?,
+        stress_dev: r.rows::<6>(&g, "stress_dev", Some(n))?.into_iter().map(SymTensor3).collect(),
+        plastic: r
+            .rows::<5>(&g, "plastic", Some(n))?
+            .into_iter()
+            .map(|h| PlasticState {
+                eqps: h[0],
+                eqps_rate: h[1],
+                damage: h[2],
+                plastic_work: h[3],
+                peak_von_mises: h[4],
+            })
+            .collect(),
+        fixed: r.column::<u8>(&g, "fixed", n)?.into_iter().map(|b| b != 0).collect(),
+        damping: r.column(&g, "damping", n)?,
+    };
+    let state = f
+        .dataset("state_json")
+        .and_then(|d| d.read_scalar::<VarLenUnicode>())
+        .map_err(|e| CheckpointError::Dataset {
+            path: shown.clone(),
+            name: "state_json".into(),
+            reason: e.to_string(),
+        })?;
+    Ok((ps, state.as_str().to_string()))
+}
+
+fn vec3_rows(v: &[Vec3]) -> Vec<[f64; 3]> {
+    v.iter().map(|x| [x[0], x[1], x[2]]).collect()
+}
+
+fn write_1d<T: H5Type>(g: &Group, name: &str, data: &[T]) -> Result<(), hdf5::Error> {
+    g.new_dataset::<T>().shape(data.len()).create(name)?.write_raw(data)
+}
+
+fn write_2d<T: H5Type + Copy, const N: usize>(
+    g: &Group,
+    name: &str,
+    data: &[[T; N]],
+) -> Result<(), hdf5::Error> {
+    let flat: Vec<T> = data.iter().flatten().copied().collect();
+    g.new_dataset::<T>().shape((data.len(), N)).create(name)?.write_raw(&flat[..])
+}
+
+struct Reader<'a> {
+    path: &'a str,
+}
+
+impl Reader<'_> {
+    fn open(&self, g: &Group, name: &str) -> Result<hdf5::Dataset, CheckpointError> {
+        g.dataset(name).map_err(|e| CheckpointError::Dataset {
+            path: self.path.to_string(),
+            name: format!("particles/{name}"),
+            reason: format!("missing ({e})"),
+        })
+    }
+
+    fn shape_err(&self, name: &str, found: Vec<usize>, expected: Vec<usize>) -> CheckpointError {
+        CheckpointError::Shape {
+            path: self.path.to_string(),
+            name: format!("particles/{name}"),
+            found,
+            expected,
+        }
+    }
+
+    fn read_err(&self, name: &str, e: hdf5::Error) -> CheckpointError {
+        CheckpointError::Dataset {
+            path: self.path.to_string(),
+            name: format!("particles/{name}"),
+            reason: e.to_string(),
+        }
+    }
+
+    fn column<T: H5Type>(&self, g: &Group, name: &str, n: usize) -> Result<Vec<T>, CheckpointError> {
+        let ds = self.open(g, name)?;
+        let shape = ds.shape();
+        if shape != [n] {
+            return Err(self.shape_err(name, shape, vec![n]));
+        }
+        let v: Vec<T> = ds.read_raw().map_err(|e| self.read_err(name, e))?;
+        if v.len() != n {
+            return Err(self.shape_err(name, vec![v.len()], vec![n]));
+        }
+        Ok(v)
+    }
+
+    fn rows<const N: usize>(
+        &self,
+        g: &Group,
+        name: &str,
+        n: Option<usize>,
+    ) -> Result<Vec<[f64; N]>, CheckpointError> {
+        let ds = self.open(g, name)?;
+        let shape = ds.shape();
+        let rows = n.unwrap_or_else(|| shape.first().copied().unwrap_or(0));
+        if shape != [rows, N] {
+            return Err(self.shape_err(name, shape, vec![rows, N]));
+        }
+        let flat: Vec<f64> = ds.read_raw().map_err(|e| self.read_err(name, e))?;
+        if flat.len() != rows * N {
+            return Err(self.shape_err(name, vec![flat.len()], vec![rows * N]));
+        }
+        Ok(flat
+            .chunks_exact(N)
+            .map(|c| {
+                let mut a = [0.0; N];
+                a.copy_from_slice(c);
+                a
+            })
+            .collect())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("fvpm-ckpt-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// Random state with awkward bit patterns (subnormals, −0, NaN payload, huge ids).
+    fn random_particles(n: usize, seed: u64) -> Particles {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut p = Particles::default();
+        for i in 0..n {
+            let x = Vec3::new(rng.random(), rng.random::<f64>() * 1e-300, -rng.random::<f64>());
+            p.push(u64::MAX - i as u64, (i % 4) as u8, x, 1e-5, 1.3e-5);
+            p.velocity[i] = Vec3::new(rng.random(), -0.0, 5e-324);
+            p.volume[i] = rng.random();
+            p.mass[i] = rng.random();
+            p.density[i] = 4430.0 * (1.0 + rng.random::<f64>());
+            p.pressure[i] = f64::from_bits(0x7ff8_0000_dead_beef); // NaN with a payload
+            p.stress_dev[i] = SymTensor3(std::array::from_fn(|_| rng.random::<f64>() * 1e9));
+            p.plastic[i] = PlasticState {
+                eqps: rng.random(),
+                eqps_rate: rng.random::<f64>() * 1e5,
+                damage: rng.random(),
+                plastic_work: rng.random::<f64>() * 1e9,
+                peak_von_mises: rng.random::<f64>() * 2e9,
+            };
+            p.fixed[i] = rng.random();
+            p.damping[i] = rng.random();
+        }
+        p
+    }
+
+    fn bits(p: &Particles) -> Vec<u64> {
+        let mut b: Vec<u64> = p.id.clone();
+        b.extend(p.level.iter().map(|v| u64::from(*v)));
+        for v in p.position.iter().chain(&p.velocity) {
+            b.extend(v.iter().map(|c| c.to_bits()));
+        }
+        for f in [&p.spacing, &p.support_radius, &p.volume, &p.mass, &p.density, &p.pressure, &p.damping] {
+            b.extend(f.iter().map(|c| c.to_bits()));
+        }
+        for s in &p.stress_dev {
+            b.extend(s.0.iter().map(|c| c.to_bits()));
+        }
+        for h in &p.plastic {
+            b.extend([h.eqps, h.eqps_rate, h.damage, h.plastic_work, h.peak_von_mises].map(f64::to_bits));
+        }
+        b.extend(p.fixed.iter().map(|f| u64::from(*f)));
+        b
+    }
+
+    #[test]
+    fn round_trip_is_bitwise_identical() {
+        let d = scratch("roundtrip");
+        let path = d.join("checkpoint.h5");
+        let p = random_particles(257, 42);
+        let state = r#"{"impact": 17, "time_s": 1.25e-6, "rng": [1, 2, 3], "name": "Ti-6Al-4V µ"}"#;
+        write_checkpoint(&path, &p, state).unwrap();
+        let (q, s) = read_checkpoint(&path).unwrap();
+        assert_eq!(s, state);
+        assert_eq!(q.len(), 257);
+        assert_eq!(bits(&q), bits(&p));
+        // Overwrite with a smaller state: still only the final file in the folder.
+        write_checkpoint(&path, &random_particles(3, 1), "{}").unwrap();
+        let (q, _) = read_checkpoint(&path).unwrap();
+        assert_eq!(q.len(), 3);
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn empty_particle_set_round_trips() {
+        let d = scratch("empty");
+        let path = d.join("checkpoint.h5");
+        write_checkpoint(&path, &Particles::default(), "{}").unwrap();
+        let (q, s) = read_checkpoint(&path).unwrap();
+        assert!(q.is_empty());
+        assert_eq!(s, "{}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn truncated_file_is_an_open_error() {
+        let d = scratch("trunc");
+        let path = d.join("checkpoint.h5");
+        write_checkpoint(&path, &random_particles(500, 3), "{}").unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        for keep in [bytes.len() / 2, 100, 0] {
+            std::fs::write(&path, &bytes[..keep]).unwrap();
+            let e = read_checkpoint(&path).err().expect("truncated must fail");
+            assert!(e.to_string().starts_with(&format!("{}: ", path.display())), "{e}");
+            assert!(matches!(e, CheckpointError::Open { .. } | CheckpointError::Dataset { .. }), "{keep}: {e}");
+        }
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn random_bytes_are_an_open_error() {
+        let d = scratch("random");
+        let path = d.join("checkpoint.h5");
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let junk: Vec<u8> = (0..4096).map(|_| rng.random()).collect();
+        std::fs::write(&path, junk).unwrap();
+        let e = read_checkpoint(&path).err().expect("must fail");
+        assert!(matches!(e, CheckpointError::Open { .. }), "{e}");
+        let e = read_checkpoint(&d.join("nope.h5")).err().expect("must fail");
+        assert!(e.to_string().contains("nope.h5"), "{e}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn hdf5_without_the_format_attribute_is_rejected() {
+        let d = scratch("noattr");
+        let path = d.join("checkpoint.h5");
+        {
+            let f = File::create(&path).unwrap();
+            f.new_dataset::<f64>().shape(3).create("x").unwrap();
+        }
+        let e = read_checkpoint(&path).err().expect("must fail");
+        assert!(matches!(e, CheckpointError::Format { .. }), "{e}");
+        // Right format, wrong version.
+        {
+            let f = File::open_rw(&path).unwrap();
+            let fmt: VarLenUnicode = CHECKPOINT_FORMAT.parse().unwrap();
+            f.new_attr::<VarLenUnicode>().create("format").unwrap().write_scalar(&fmt).unwrap();
+            f.new_attr::<i64>().create("version").unwrap().write_scalar(&2i64).unwrap();
+        }
+        let e = read_checkpoint(&path).err().expect("must fail");
+        assert!(matches!(e, CheckpointError::Version { .. }), "{e}");
+        assert!(e.to_string().contains("version 2"), "{e}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn missing_dataset_and_inconsistent_lengths_are_rejected() {
+        let d = scratch("shape");
+        let path = d.join("checkpoint.h5");
+        write_checkpoint(&path, &random_particles(10, 5), "{}").unwrap();
+        {
+            let f = File::open_rw(&path).unwrap();
+            let g = f.group("particles").unwrap();
+            g.unlink("mass").unwrap();
+        }
+        let e = read_checkpoint(&path).err().expect("must fail");
+        assert!(matches!(&e, CheckpointError::Dataset { name, .. } if name == "particles/mass"), "{e}");
+        {
+            let f = File::open_rw(&path).unwrap();
+            let g = f.group("particles").unwrap();
+            write_1d(&g, "mass", &[1.0f64; 9]).unwrap();
+        }
+        let e = read_checkpoint(&path).err().expect("must fail");
+        assert!(matches!(&e, CheckpointError::Shape { name, .. } if name == "particles/mass"), "{e}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn inconsistent_particles_are_not_written_and_old_file_survives() {
+        let d = scratch("badwrite");
+        let path = d.join("checkpoint.h5");
+        write_checkpoint(&path, &random_particles(4, 5), "{\"a\":1}").unwrap();
+        let mut p = random_particles(4, 6);
+        p.damping.pop();
+        let e = write_checkpoint(&path, &p, "{}").err().expect("must fail");
+        assert!(e.to_string().contains("damping"), "{e}");
+        let (_, s) = read_checkpoint(&path).unwrap();
+        assert_eq!(s, "{\"a\":1}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}

@@ -1,0 +1,230 @@
+//! The Python post-processing (`postprocess/`) reads what the Rust writers produce.
+//!
+//! Writes a small transient `fields.vtkhdf` (3 steps, shrinking point count) with
+//! `VtkHdfWriter`, plus a consistent `impacts.csv`/`summary.json`, then runs, with the
+//! interpreter named by `FVPM_PYTHON` (default `.venv/bin/python` at the crate root):
+//! a VTK-side check of every step through `fvpm_post.open_fields`, `render_crater.py` and
+//! `plot_erosion.py`, and checks the PNGs. Without that interpreter the test fails and says how
+//! to create it; set `FVPM_SKIP_PYTHON=1` to skip it deliberately.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use fvpm::io::summary::{write_impacts_csv, write_summary, ImpactRecord, RunStatus, Summary};
+use fvpm::io::vtkhdf::VtkHdfWriter;
+use fvpm::math::Vec3;
+use fvpm::particles::Particles;
+use fvpm::run::steady::{detect_steady, kg_per_kg_to_mg_per_g, SteadyParams};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn python() -> Option<PathBuf> {
+    if std::env::var("FVPM_SKIP_PYTHON").as_deref() == Ok("1") {
+        eprintln!("postprocess_python: skipped because FVPM_SKIP_PYTHON=1");
+        return None;
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let py = std::env::var_os("FVPM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join(".venv/bin/python"));
+    assert!(
+        py.exists(),
+        "Python interpreter {} not found. Create it with\n  python3 -m venv {} && {}/bin/pip install -r {}\n\
+         or point FVPM_PYTHON at an interpreter with pyvista, h5py, matplotlib and numpy;\n\
+         set FVPM_SKIP_PYTHON=1 to skip this test deliberately.",
+        py.display(),
+        root.join(".venv").display(),
+        root.join(".venv").display(),
+        root.join("postprocess/requirements.txt").display()
+    );
+    Some(py)
+}
+
+/// A 6×6×4 block on z ≤ 0; `crater` removes the particles within that radius of the top centre.
+fn target(crater: f64) -> Particles {
+    let dx = 1e-4;
+    let mut p = Particles::default();
+    let mut id = 0;
+    for k in 0..4 {
+        for j in 0..6 {
+            for i in 0..6 {
+                let x = Vec3::new((i as f64 - 2.5) * dx, (j as f64 - 2.5) * dx, -(k as f64) * dx);
+                let r = (x - Vec3::new(0.0, 0.0, 0.0)).norm();
+                if r >= crater {
+                    p.push(id, 0, x, dx, 1.4 * dx);
+                    let n = p.len() - 1;
+                    p.plastic[n].damage = (1.0 - r / 6e-4).clamp(0.0, 1.0);
+                    p.plastic[n].eqps = 0.1 * p.plastic[n].damage;
+                    p.velocity[n] = Vec3::new(0.0, 0.0, -r);
+                }
+                id += 1;
+            }
+        }
+    }
+    p
+}
+
+fn impacts(n: usize) -> Vec<ImpactRecord> {
+    let (dm, slope, k) = (4.2e-6, 2.0e-3, 5usize);
+    let mut out = Vec::new();
+    let (mut ce, mut ct) = (0.0, 0.0);
+    for i in 0..n {
+        let wiggle = 1e-11 * ((i * 7919 % 13) as f64 - 6.0);
+        let m_t = if i < k { 0.0 } else { slope * dm + wiggle };
+        ce += dm;
+        ct += m_t;
+        let failed = i >= k;
+        out.push(ImpactRecord {
+            index: i,
+            point_m: [1e-5 * i as f64, 0.0, 0.0],
+            v_in_m_per_s: [70.7, 0.0, -70.7],
+            v_out_m_per_s: [40.0, 0.0, 20.0],
+            contact_time_s: 2e-7,
+            max_normal_force_n: 150.0,
+            max_penetration_m: 3e-6,
+            eroded_mass_kg: m_t,
+            spin_out_rad_per_s: [0.0, 1e3, 0.0],
+            restitution: 0.45,
+            failed_particles: if failed { 2 } else { 0 },
+            mean_plastic_work_density_at_failure_j_per_m3: failed.then_some(8e8),
+            mean_ultimate_stress_pa: failed.then_some(1.3e9),
+            mean_failure_plastic_strain: failed.then_some(0.35),
+            cumulative_erodent_mass_kg: ce,
+            cumulative_eroded_mass_kg: ct,
+        });
+    }
+    out
+}
+
+fn run(py: &Path, args: &[&str]) {
+    let out = Command::new(py)
+        .args(args)
+        .env("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {}: {e}", py.display()));
+    assert!(
+        out.status.success(),
+        "{} {:?} failed ({}):\nstdout:\n{}\nstderr:\n{}",
+        py.display(),
+        args,
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn check_png(path: &Path, min_bytes: u64) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG", path.display());
+    assert!(bytes.len() as u64 >= min_bytes, "{}: {} bytes, expected ≥ {min_bytes}", path.display(), bytes.len());
+}
+
+#[test]
+fn python_postprocessing_reads_rust_output() {
+    let Some(py) = python() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("fvpm-postprocess-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+
+    // Fields: 3 steps, the crater grows so the point count shrinks.
+    let fields = dir.join("fields.vtkhdf");
+    let mut w = VtkHdfWriter::create(&fields).unwrap();
+    let steps: Vec<Particles> = [0.0, 1.5e-4, 2.5e-4].iter().map(|c| target(*c)).collect();
+    for (k, p) in steps.iter().enumerate() {
+        w.write_step(k as f64 * 1e-6, p).unwrap();
+    }
+    let counts: Vec<String> = steps.iter().map(|p| p.len().to_string()).collect();
+    let last_ids: Vec<String> = steps[2].id.iter().map(|i| i.to_string()).collect();
+
+    // Summary + impacts, with the steady fit the run would compute.
+    let imp = impacts(20);
+    let x: Vec<f64> = imp.iter().map(|r| r.cumulative_erodent_mass_kg).collect();
+    let y: Vec<f64> = imp.iter().map(|r| r.cumulative_eroded_mass_kg).collect();
+    let est = detect_steady(&x, &y, &SteadyParams::default());
+    assert!(est.steady, "the synthetic curve is steady: {est:?}");
+    let last = imp.last().cloned().unwrap();
+    let summary = Summary {
+        status: RunStatus::Completed,
+        failure_reason: None,
+        case: "cases/test.toml".into(),
+        material: "Ti-6Al-4V".into(),
+        model: "johnson-cook".into(),
+        n_particles: steps[0].len(),
+        n_impacts: imp.len(),
+        initial_target_mass_kg: 1e-4,
+        target_mass_kg: 1e-4 - last.cumulative_eroded_mass_kg,
+        erodent_mass_kg: last.cumulative_erodent_mass_kg,
+        eroded_mass_kg: last.cumulative_eroded_mass_kg,
+        erosion_rate_mg_per_g: kg_per_kg_to_mg_per_g(est.rate),
+        erosion_rate_ci95_mg_per_g: kg_per_kg_to_mg_per_g(est.ci95),
+        steady: est.steady,
+        steady_from_impact: est.from_index,
+        mean_plastic_work_density_at_failure_j_per_m3: Some(8e8),
+        mean_ultimate_stress_pa: Some(1.3e9),
+        mean_failure_plastic_strain: Some(0.35),
+        steps: 1000,
+        wall_time_s: 1.0,
+        particle_steps_per_s: 1e5,
+        threads: 1,
+        impacts: imp.clone(),
+    };
+    write_summary(&dir, &summary).unwrap();
+    write_impacts_csv(&dir, &imp).unwrap();
+
+    // VTK reads every step with the right size, times and arrays.
+    let check = format!(
+        r#"
+import sys; sys.path.insert(0, {pp:?})
+import numpy as np
+from fvpm_post import open_fields, read_summary, read_impacts
+f = open_fields({fields:?})
+assert f.n_steps == 3, f.n_steps
+assert np.allclose(f.times, [0.0, 1e-6, 2e-6]), f.times
+counts = [{counts}]
+for i in range(3):
+    m = f.step(i)
+    assert m.n_points == counts[i], (i, m.n_points, counts[i])
+    assert m.n_cells == counts[i], ("one vertex cell per particle", i, m.n_cells)
+    for name in ["velocity", "pressure", "von_mises_stress", "equivalent_plastic_strain", "damage",
+                 "plastic_work_density", "refinement_level", "particle_id", "density", "volume",
+                 "peak_von_mises_stress", "deviatoric_stress"]:
+        assert name in m.point_data, (i, name, list(m.point_data.keys()))
+    assert m["velocity"].shape == (counts[i], 3)
+    assert m["deviatoric_stress"].shape == (counts[i], 6)
+last = f.step(-1)
+assert list(last["particle_id"]) == [{ids}], "ids of the last step"
+r = np.linalg.norm(last.points, axis=1)
+assert r.min() >= 2.5e-4 * (1 - 1e-12), ("crater particles removed in the last step", r.min())
+assert np.allclose(np.asarray(last["velocity"])[:, 2], -r), "point arrays line up with points"
+s = read_summary({dir:?}); imp = read_impacts({dir:?})
+assert s["status"] == "completed" and s["steady"] is True
+assert len(imp["index"]) == 20 and np.isnan(imp["mean_ultimate_stress_Pa"][0])
+assert imp["cumulative_eroded_mass_kg"][-1] == s["eroded_mass_kg"], "CSV and JSON agree exactly"
+print("ok", f)
+"#,
+        pp = root.join("postprocess").display().to_string(),
+        fields = fields.display().to_string(),
+        dir = dir.display().to_string(),
+        counts = counts.join(", "),
+        ids = last_ids.join(", "),
+    );
+    run(&py, &["-c", &check]);
+
+    let crater = dir.join("crater.png");
+    let script = root.join("postprocess/render_crater.py");
+    run(&py, &[script.to_str().unwrap(), fields.to_str().unwrap(), crater.to_str().unwrap(), "--array", "damage", "--step", "-1"]);
+    check_png(&crater, 10_000);
+    let crater0 = dir.join("crater0.png");
+    run(&py, &[script.to_str().unwrap(), fields.to_str().unwrap(), crater0.to_str().unwrap(), "--array", "von_mises_stress", "--step", "0", "--size", "400x300"]);
+    check_png(&crater0, 2_000);
+
+    let erosion = dir.join("erosion.png");
+    let script = root.join("postprocess/plot_erosion.py");
+    run(&py, &[script.to_str().unwrap(), dir.to_str().unwrap(), erosion.to_str().unwrap()]);
+    check_png(&erosion, 10_000);
+
+    if std::env::var_os("FVPM_KEEP_TEST_OUTPUT").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    } else {
+        eprintln!("postprocess_python: output kept in {}", dir.display());
+    }
+}
