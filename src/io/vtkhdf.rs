@@ -614,15 +614,17 @@ mod tests {
         let mut w = VtkHdfWriter::open_append(&path).unwrap();
         assert_eq!(w.n_steps(), 2);
         w.write_step(2.0, &block(2, 50)).unwrap();
-        let f = File::open(&path).unwrap();
-        let root = f.group("VTKHDF").unwrap();
-        assert_eq!(read_i64(&root, "NumberOfPoints"), vec![5, 4, 2]);
-        assert_eq!(root.dataset("Points").unwrap().shape(), vec![11, 3]);
-        let steps = root.group("Steps").unwrap();
-        assert_eq!(read_i64(&steps, "PointOffsets"), vec![0, 5, 9]);
-        let pts: Vec<f64> = root.dataset("Points").unwrap().read_raw().unwrap();
-        assert!(pts.iter().all(|v| *v != 9.0), "torn step's points must be gone");
-        drop(f);
+        {
+            // Scoped: groups keep the file open, and HDF5 refuses a read-write open meanwhile.
+            let f = File::open(&path).unwrap();
+            let root = f.group("VTKHDF").unwrap();
+            assert_eq!(read_i64(&root, "NumberOfPoints"), vec![5, 4, 2]);
+            assert_eq!(root.dataset("Points").unwrap().shape(), vec![11, 3]);
+            let steps = root.group("Steps").unwrap();
+            assert_eq!(read_i64(&steps, "PointOffsets"), vec![0, 5, 9]);
+            let pts: Vec<f64> = root.dataset("Points").unwrap().read_raw().unwrap();
+            assert!(pts.iter().all(|v| *v != 9.0), "torn step's points must be gone");
+        }
         assert_eq!(w.truncate_after_time(1.5).unwrap(), 2);
         let f = File::open(&path).unwrap();
         let root = f.group("VTKHDF").unwrap();

@@ -14,6 +14,11 @@
 //!    `b = 0 ..= n − m_min` (`m_min = max(min_points, 4)`) the total residual sum of squares
 //!    `SSE(b) = SSE_inc(0..b) + SSE_steady(b..n)` is computed (a segment of ≤ 2 points fits
 //!    exactly); `b̂` is the smallest `b` whose `SSE(b)` is within round-off of the minimum.
+//!    **Onset refinement:** a two-line fit places the break of a smooth (convex) transition too
+//!    early, inside the bend. So if the curvature test of step 3 fails on `b̂..n`, the start is
+//!    moved later one impact at a time, by at most a quarter of the points after `b̂` (and
+//!    never leaving fewer than `m_min`), and the first start that passes is used. A curve that
+//!    keeps bending over the remaining three quarters stays not steady.
 //! 2. **Rate and interval.** On the `m = n − b̂` points after the breakpoint, OLS gives the
 //!    slope `Ê = S_xy / S_xx`, residual variance `s² = SSE/(m − 2)`, standard error
 //!    `se = √(s²/S_xx)`, and the 95 % half-width `ci95 = t(0.975, m − 2) · se`, with the Student
@@ -176,15 +181,19 @@ pub fn detect_steady(
     let ym = y.iter().sum::<f64>() / n as f64;
     let sst: f64 = y.iter().map(|v| (v - ym).powi(2)).sum();
     let tol = 1e-12 * sst + 4.0 * f64::EPSILON * sse_min;
-    let b = sse.iter().position(|s| *s <= sse_min + tol).unwrap_or(0);
+    let b_fit = sse.iter().position(|s| *s <= sse_min + tol).unwrap_or(0);
+    let straight_from = |b: usize| match curvature_t(&x[b..], &y[b..]) {
+        Some(t) => t.abs() <= student_t_quantile(0.975, (n - b - 3) as f64),
+        None => false,
+    };
+    // Onset refinement: move a curved start later, by at most a quarter of the points after b̂.
+    let b_last = (b_fit + (n - b_fit) / 4).min(n - m_min);
+    let b = (b_fit..=b_last).find(|b| straight_from(*b)).unwrap_or(b_fit);
+    let straight = straight_from(b);
     let m = n - b;
     let f = fit_line(&x[b..], &y[b..]);
     let ci95 = slope_ci95(&f, m);
     let significant = f.slope > 0.0 && f.slope - ci95 > 0.0 && f.sxx > 0.0;
-    let straight = match curvature_t(&x[b..], &y[b..]) {
-        Some(t) => t.abs() <= student_t_quantile(0.975, (m - 3) as f64),
-        None => false,
-    };
     SteadyEstimate {
         steady: m >= m_min && significant && straight,
         rate: f.slope,
@@ -445,8 +454,8 @@ mod tests {
                 .collect();
             let e = detect_steady(&x, &y, &SteadyParams::default());
             let b = e.from_index.unwrap();
-            assert!(b + 1 >= k / 2, "seed {seed}: onset {b} far before the bend at {k}");
-            if e.steady && (e.rate - slope).abs() <= e.ci95.max(0.02 * slope) {
+            assert!(b + 5 >= k && b <= k + 3, "seed {seed}: onset {b}, bend at impact {k}");
+            if e.steady && (e.rate - slope).abs() <= e.ci95 {
                 hits += 1;
             }
         }
