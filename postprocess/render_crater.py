@@ -2,10 +2,12 @@
 """Renders one step of fields.vtkhdf to a PNG, off-screen.
 
     python render_crater.py FIELDS.vtkhdf OUT.png [--array damage] [--step -1]
-                            [--size 1200x900] [--clim LO HI]
+                            [--size 1200x900] [--clim LO HI] [--section]
 
-Particles are drawn as spheres coloured by the point array; the camera looks at the impacted
-(top, +z) surface from above at an angle so the crater shows.
+Each particle is drawn as a cube of its spacing, coloured by the point array, so the lattice
+reads as solid material and removed particles leave a visible crater; the camera looks at the
+impacted (top, +z) surface from above at an angle. --section keeps the half y >= centre to show
+the crater's depth profile.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--step", type=int, default=-1, help="step index, negative from the end (default -1)")
     ap.add_argument("--size", default="1200x900", help="image size WxH (default 1200x900)")
     ap.add_argument("--clim", type=float, nargs=2, default=None, help="colour range")
+    ap.add_argument("--section", action="store_true", help="cut the target in half at the centre (y) plane")
     a = ap.parse_args(argv)
 
     f = open_fields(a.fields)
@@ -44,22 +47,37 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     w, h = (int(v) for v in a.size.lower().split("x"))
     k = a.step + f.n_steps if a.step < 0 else a.step
+    n_particles = mesh.n_points
+    if a.section and mesh.n_points > 0:
+        # Keep the half y >= centre so the crater's depth profile shows in the cut face.
+        c = mesh.center
+        mesh = mesh.extract_points(mesh.points[:, 1] >= c[1] - 1e-12 * mesh.length, adjacent_cells=False)
     pl = pv.Plotter(off_screen=True, window_size=(w, h))
     clim = a.clim
     if clim is None and a.array == "damage":
         clim = (0.0, 1.0)
+    cube = pv.Cube(x_length=1.0, y_length=1.0, z_length=1.0)
+    if mesh.n_points > 0 and "spacing" in mesh.point_data:
+        # One cube of the particle's spacing per particle: the lattice reads as solid material
+        # and removed particles leave a visible crater.
+        mesh["glyph_size"] = mesh["spacing"]
+        shape = mesh.glyph(geom=cube, scale="glyph_size", orient=False)
+    else:
+        shape = mesh
     pl.add_mesh(
-        mesh,
+        shape,
         scalars=a.array,
-        render_points_as_spheres=True,
-        point_size=max(2.0, 6.0 * (200_000 / max(mesh.n_points, 1)) ** (1 / 3) / 10.0),
         cmap="inferno",
         clim=clim,
-        scalar_bar_args={"title": a.array},
+        scalar_bar_args={"title": a.array, "vertical": True, "position_x": 0.86, "position_y": 0.15},
+        render_points_as_spheres=shape is mesh,
+        point_size=8,
     )
-    pl.add_text(f"step {k}/{f.n_steps - 1}  t = {f.times[k]:.4g} s  ({mesh.n_points} particles)", font_size=10)
-    pl.camera_position = "iso"
-    pl.camera.elevation = 25
+    pl.add_text(f"step {k}/{f.n_steps - 1}  t = {f.times[k]:.4g} s  ({n_particles} particles)", font_size=10)
+    if mesh.n_points > 0:
+        c = mesh.center
+        L = mesh.length
+        pl.camera_position = [(c[0] + 0.7 * L, c[1] - 1.2 * L, c[2] + 0.9 * L), c, (0.0, 0.0, 1.0)]
     pl.reset_camera()
     pl.screenshot(a.out)
     pl.close()

@@ -46,7 +46,11 @@ fn target(crater: f64) -> Particles {
     for k in 0..4 {
         for j in 0..6 {
             for i in 0..6 {
-                let x = Vec3::new((i as f64 - 2.5) * dx, (j as f64 - 2.5) * dx, -(k as f64) * dx);
+                let x = Vec3::new(
+                    (i as f64 - 2.5) * dx,
+                    (j as f64 - 2.5) * dx,
+                    -(k as f64) * dx,
+                );
                 let r = (x - Vec3::new(0.0, 0.0, 0.0)).norm();
                 if r >= crater {
                     p.push(id, 0, x, dx, 1.4 * dx);
@@ -113,8 +117,17 @@ fn run(py: &Path, args: &[&str]) {
 
 fn check_png(path: &Path, min_bytes: u64) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG", path.display());
-    assert!(bytes.len() as u64 >= min_bytes, "{}: {} bytes, expected ≥ {min_bytes}", path.display(), bytes.len());
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() as u64 >= min_bytes,
+        "{}: {} bytes, expected ≥ {min_bytes}",
+        path.display(),
+        bytes.len()
+    );
 }
 
 #[test]
@@ -211,15 +224,47 @@ print("ok", f)
 
     let crater = dir.join("crater.png");
     let script = root.join("postprocess/render_crater.py");
-    run(&py, &[script.to_str().unwrap(), fields.to_str().unwrap(), crater.to_str().unwrap(), "--array", "damage", "--step", "-1"]);
+    run(
+        &py,
+        &[
+            script.to_str().unwrap(),
+            fields.to_str().unwrap(),
+            crater.to_str().unwrap(),
+            "--array",
+            "damage",
+            "--step",
+            "-1",
+        ],
+    );
     check_png(&crater, 10_000);
     let crater0 = dir.join("crater0.png");
-    run(&py, &[script.to_str().unwrap(), fields.to_str().unwrap(), crater0.to_str().unwrap(), "--array", "von_mises_stress", "--step", "0", "--size", "400x300"]);
+    run(
+        &py,
+        &[
+            script.to_str().unwrap(),
+            fields.to_str().unwrap(),
+            crater0.to_str().unwrap(),
+            "--array",
+            "equivalent_plastic_strain",
+            "--step",
+            "1",
+            "--size",
+            "400x300",
+            "--section",
+        ],
+    );
     check_png(&crater0, 2_000);
 
     let erosion = dir.join("erosion.png");
     let script = root.join("postprocess/plot_erosion.py");
-    run(&py, &[script.to_str().unwrap(), dir.to_str().unwrap(), erosion.to_str().unwrap()]);
+    run(
+        &py,
+        &[
+            script.to_str().unwrap(),
+            dir.to_str().unwrap(),
+            erosion.to_str().unwrap(),
+        ],
+    );
     check_png(&erosion, 10_000);
 
     if std::env::var_os("FVPM_KEEP_TEST_OUTPUT").is_none() {

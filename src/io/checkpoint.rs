@@ -116,7 +116,10 @@ impl From<CheckpointError> for crate::error::FvpmError {
     fn from(e: CheckpointError) -> Self {
         let path = e.path().to_string();
         let full = e.to_string();
-        let reason = full.strip_prefix(&format!("{path}: ")).unwrap_or(&full).to_string();
+        let reason = full
+            .strip_prefix(&format!("{path}: "))
+            .unwrap_or(&full)
+            .to_string();
         crate::error::FvpmError::Io { path, reason }
     }
 }
@@ -156,10 +159,15 @@ pub fn write_checkpoint(
     })?;
     write_atomic_with(path, |tmp| -> Result<(), hdf5::Error> {
         let f = File::create(tmp)?;
-        let fmt: VarLenUnicode =
-            CHECKPOINT_FORMAT.parse().map_err(|e| hdf5::Error::from(format!("{e}").as_str()))?;
-        f.new_attr::<VarLenUnicode>().create("format")?.write_scalar(&fmt)?;
-        f.new_attr::<i64>().create("version")?.write_scalar(&CHECKPOINT_VERSION)?;
+        let fmt: VarLenUnicode = CHECKPOINT_FORMAT
+            .parse()
+            .map_err(|e| hdf5::Error::from(format!("{e}").as_str()))?;
+        f.new_attr::<VarLenUnicode>()
+            .create("format")?
+            .write_scalar(&fmt)?;
+        f.new_attr::<i64>()
+            .create("version")?
+            .write_scalar(&CHECKPOINT_VERSION)?;
         let g = f.create_group("particles")?;
         write_1d(&g, "id", &particles.id)?;
         write_1d(&g, "level", &particles.level)?;
@@ -176,23 +184,38 @@ pub fn write_checkpoint(
         let h: Vec<[f64; 5]> = particles
             .plastic
             .iter()
-            .map(|p| [p.eqps, p.eqps_rate, p.damage, p.plastic_work, p.peak_von_mises])
+            .map(|p| {
+                [
+                    p.eqps,
+                    p.eqps_rate,
+                    p.damage,
+                    p.plastic_work,
+                    p.peak_von_mises,
+                ]
+            })
             .collect();
         write_2d(&g, "plastic", &h)?;
         let fixed: Vec<u8> = particles.fixed.iter().map(|b| u8::from(*b)).collect();
         write_1d(&g, "fixed", &fixed)?;
         write_1d(&g, "damping", &particles.damping)?;
-        f.new_dataset::<VarLenUnicode>().create("state_json")?.write_scalar(&state)?;
+        f.new_dataset::<VarLenUnicode>()
+            .create("state_json")?
+            .write_scalar(&state)?;
         f.close()
     })
-    .map_err(|e| CheckpointError::Write { path: shown, reason: e.reason })
+    .map_err(|e| CheckpointError::Write {
+        path: shown,
+        reason: e.reason,
+    })
 }
 
 /// Reads a checkpoint written by [`write_checkpoint`]: the particles and the state JSON.
 pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointError> {
     let shown = path.display().to_string();
-    let f = File::open(path)
-        .map_err(|e| CheckpointError::Open { path: shown.clone(), reason: e.to_string() })?;
+    let f = File::open(path).map_err(|e| CheckpointError::Open {
+        path: shown.clone(),
+        reason: e.to_string(),
+    })?;
     let fmt = f
         .attr("format")
         .and_then(|a| a.read_scalar::<VarLenUnicode>())
@@ -203,16 +226,20 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
     if fmt.as_str() != CHECKPOINT_FORMAT {
         return Err(CheckpointError::Format {
             path: shown,
-            reason: format!("format attribute is {:?}, expected {CHECKPOINT_FORMAT:?}", fmt.as_str()),
+            reason: format!(
+                "format attribute is {:?}, expected {CHECKPOINT_FORMAT:?}",
+                fmt.as_str()
+            ),
         });
     }
-    let version = f.attr("version").and_then(|a| a.read_scalar::<i64>()).map_err(|_| {
-        CheckpointError::Version {
+    let version = f
+        .attr("version")
+        .and_then(|a| a.read_scalar::<i64>())
+        .map_err(|_| CheckpointError::Version {
             path: shown.clone(),
             found: "missing".into(),
             expected: CHECKPOINT_VERSION,
-        }
-    })?;
+        })?;
     if version != CHECKPOINT_VERSION {
         return Err(CheckpointError::Version {
             path: shown,
@@ -231,15 +258,26 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
     let ps = Particles {
         id: r.column(&g, "id", n)?,
         level: r.column(&g, "level", n)?,
-        position: position.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
-        velocity: r.rows::<3>(&g, "velocity", Some(n))?.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        position: position
+            .iter()
+            .map(|v| Vec3::new(v[0], v[1], v[2]))
+            .collect(),
+        velocity: r
+            .rows::<3>(&g, "velocity", Some(n))?
+            .iter()
+            .map(|v| Vec3::new(v[0], v[1], v[2]))
+            .collect(),
         spacing: r.column(&g, "spacing", n)?,
         support_radius: r.column(&g, "support_radius", n)?,
         volume: r.column(&g, "volume", n)?,
         mass: r.column(&g, "mass", n)?,
         density: r.column(&g, "density", n)?,
         pressure: r.column(&g, "pressure", n)?,
-        stress_dev: r.rows::<6>(&g, "stress_dev", Some(n))?.into_iter().map(SymTensor3).collect(),
+        stress_dev: r
+            .rows::<6>(&g, "stress_dev", Some(n))?
+            .into_iter()
+            .map(SymTensor3)
+            .collect(),
         plastic: r
             .rows::<5>(&g, "plastic", Some(n))?
             .into_iter()
@@ -251,7 +289,11 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
                 peak_von_mises: h[4],
             })
             .collect(),
-        fixed: r.column::<u8>(&g, "fixed", n)?.into_iter().map(|b| b != 0).collect(),
+        fixed: r
+            .column::<u8>(&g, "fixed", n)?
+            .into_iter()
+            .map(|b| b != 0)
+            .collect(),
         damping: r.column(&g, "damping", n)?,
     };
     let state = f
@@ -270,7 +312,10 @@ fn vec3_rows(v: &[Vec3]) -> Vec<[f64; 3]> {
 }
 
 fn write_1d<T: H5Type>(g: &Group, name: &str, data: &[T]) -> Result<(), hdf5::Error> {
-    g.new_dataset::<T>().shape(data.len()).create(name)?.write_raw(data)
+    g.new_dataset::<T>()
+        .shape(data.len())
+        .create(name)?
+        .write_raw(data)
 }
 
 fn write_2d<T: H5Type + Copy, const N: usize>(
@@ -279,7 +324,10 @@ fn write_2d<T: H5Type + Copy, const N: usize>(
     data: &[[T; N]],
 ) -> Result<(), hdf5::Error> {
     let flat: Vec<T> = data.iter().flatten().copied().collect();
-    g.new_dataset::<T>().shape((data.len(), N)).create(name)?.write_raw(&flat[..])
+    g.new_dataset::<T>()
+        .shape((data.len(), N))
+        .create(name)?
+        .write_raw(&flat[..])
 }
 
 struct Reader<'a> {
@@ -312,7 +360,12 @@ impl Reader<'_> {
         }
     }
 
-    fn column<T: H5Type>(&self, g: &Group, name: &str, n: usize) -> Result<Vec<T>, CheckpointError> {
+    fn column<T: H5Type>(
+        &self,
+        g: &Group,
+        name: &str,
+        n: usize,
+    ) -> Result<Vec<T>, CheckpointError> {
         let ds = self.open(g, name)?;
         let shape = ds.shape();
         if shape != [n] {
@@ -371,7 +424,11 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut p = Particles::default();
         for i in 0..n {
-            let x = Vec3::new(rng.random(), rng.random::<f64>() * 1e-300, -rng.random::<f64>());
+            let x = Vec3::new(
+                rng.random(),
+                rng.random::<f64>() * 1e-300,
+                -rng.random::<f64>(),
+            );
             p.push(u64::MAX - i as u64, (i % 4) as u8, x, 1e-5, 1.3e-5);
             p.velocity[i] = Vec3::new(rng.random(), -0.0, 5e-324);
             p.volume[i] = rng.random();
@@ -398,14 +455,31 @@ mod tests {
         for v in p.position.iter().chain(&p.velocity) {
             b.extend(v.iter().map(|c| c.to_bits()));
         }
-        for f in [&p.spacing, &p.support_radius, &p.volume, &p.mass, &p.density, &p.pressure, &p.damping] {
+        for f in [
+            &p.spacing,
+            &p.support_radius,
+            &p.volume,
+            &p.mass,
+            &p.density,
+            &p.pressure,
+            &p.damping,
+        ] {
             b.extend(f.iter().map(|c| c.to_bits()));
         }
         for s in &p.stress_dev {
             b.extend(s.0.iter().map(|c| c.to_bits()));
         }
         for h in &p.plastic {
-            b.extend([h.eqps, h.eqps_rate, h.damage, h.plastic_work, h.peak_von_mises].map(f64::to_bits));
+            b.extend(
+                [
+                    h.eqps,
+                    h.eqps_rate,
+                    h.damage,
+                    h.plastic_work,
+                    h.peak_von_mises,
+                ]
+                .map(f64::to_bits),
+            );
         }
         b.extend(p.fixed.iter().map(|f| u64::from(*f)));
         b
@@ -449,9 +523,18 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         for keep in [bytes.len() / 2, 100, 0] {
             std::fs::write(&path, &bytes[..keep]).unwrap();
-            let e = read_checkpoint(&path).err().expect("truncated must fail");
-            assert!(e.to_string().starts_with(&format!("{}: ", path.display())), "{e}");
-            assert!(matches!(e, CheckpointError::Open { .. } | CheckpointError::Dataset { .. }), "{keep}: {e}");
+            let e = read_checkpoint(&path).expect_err("truncated must fail");
+            assert!(
+                e.to_string().starts_with(&format!("{}: ", path.display())),
+                "{e}"
+            );
+            assert!(
+                matches!(
+                    e,
+                    CheckpointError::Open { .. } | CheckpointError::Dataset { .. }
+                ),
+                "{keep}: {e}"
+            );
         }
         let _ = std::fs::remove_dir_all(&d);
     }
@@ -463,9 +546,9 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let junk: Vec<u8> = (0..4096).map(|_| rng.random()).collect();
         std::fs::write(&path, junk).unwrap();
-        let e = read_checkpoint(&path).err().expect("must fail");
+        let e = read_checkpoint(&path).expect_err("must fail");
         assert!(matches!(e, CheckpointError::Open { .. }), "{e}");
-        let e = read_checkpoint(&d.join("nope.h5")).err().expect("must fail");
+        let e = read_checkpoint(&d.join("nope.h5")).expect_err("must fail");
         assert!(e.to_string().contains("nope.h5"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
@@ -478,16 +561,24 @@ mod tests {
             let f = File::create(&path).unwrap();
             f.new_dataset::<f64>().shape(3).create("x").unwrap();
         }
-        let e = read_checkpoint(&path).err().expect("must fail");
+        let e = read_checkpoint(&path).expect_err("must fail");
         assert!(matches!(e, CheckpointError::Format { .. }), "{e}");
         // Right format, wrong version.
         {
             let f = File::open_rw(&path).unwrap();
             let fmt: VarLenUnicode = CHECKPOINT_FORMAT.parse().unwrap();
-            f.new_attr::<VarLenUnicode>().create("format").unwrap().write_scalar(&fmt).unwrap();
-            f.new_attr::<i64>().create("version").unwrap().write_scalar(&2i64).unwrap();
+            f.new_attr::<VarLenUnicode>()
+                .create("format")
+                .unwrap()
+                .write_scalar(&fmt)
+                .unwrap();
+            f.new_attr::<i64>()
+                .create("version")
+                .unwrap()
+                .write_scalar(&2i64)
+                .unwrap();
         }
-        let e = read_checkpoint(&path).err().expect("must fail");
+        let e = read_checkpoint(&path).expect_err("must fail");
         assert!(matches!(e, CheckpointError::Version { .. }), "{e}");
         assert!(e.to_string().contains("version 2"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
@@ -503,15 +594,21 @@ mod tests {
             let g = f.group("particles").unwrap();
             g.unlink("mass").unwrap();
         }
-        let e = read_checkpoint(&path).err().expect("must fail");
-        assert!(matches!(&e, CheckpointError::Dataset { name, .. } if name == "particles/mass"), "{e}");
+        let e = read_checkpoint(&path).expect_err("must fail");
+        assert!(
+            matches!(&e, CheckpointError::Dataset { name, .. } if name == "particles/mass"),
+            "{e}"
+        );
         {
             let f = File::open_rw(&path).unwrap();
             let g = f.group("particles").unwrap();
             write_1d(&g, "mass", &[1.0f64; 9]).unwrap();
         }
-        let e = read_checkpoint(&path).err().expect("must fail");
-        assert!(matches!(&e, CheckpointError::Shape { name, .. } if name == "particles/mass"), "{e}");
+        let e = read_checkpoint(&path).expect_err("must fail");
+        assert!(
+            matches!(&e, CheckpointError::Shape { name, .. } if name == "particles/mass"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -522,7 +619,7 @@ mod tests {
         write_checkpoint(&path, &random_particles(4, 5), "{\"a\":1}").unwrap();
         let mut p = random_particles(4, 6);
         p.damping.pop();
-        let e = write_checkpoint(&path, &p, "{}").err().expect("must fail");
+        let e = write_checkpoint(&path, &p, "{}").expect_err("must fail");
         assert!(e.to_string().contains("damping"), "{e}");
         let (_, s) = read_checkpoint(&path).unwrap();
         assert_eq!(s, "{\"a\":1}");

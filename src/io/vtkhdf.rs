@@ -47,6 +47,7 @@
 //! | `volume` | 1 | m³ | `volume` |
 //! | `mass` | 1 | kg | `mass` |
 //! | `support_radius` | 1 | m | `support_radius` |
+//! | `spacing` | 1 | m | `spacing` (level spacing Δx) |
 //! | `fixed` | 1 (u8) | – | `fixed` |
 //!
 //! # Kill safety (what a killed run can lose)
@@ -101,7 +102,7 @@ pub enum ArrayKind {
 }
 
 /// Names and kinds of the point arrays written for every step (see the module table).
-pub const POINT_ARRAYS: [(&str, ArrayKind); 16] = [
+pub const POINT_ARRAYS: [(&str, ArrayKind); 17] = [
     ("velocity", ArrayKind::Vector3),
     ("pressure", ArrayKind::Scalar),
     ("von_mises_stress", ArrayKind::Scalar),
@@ -117,6 +118,7 @@ pub const POINT_ARRAYS: [(&str, ArrayKind); 16] = [
     ("volume", ArrayKind::Scalar),
     ("mass", ArrayKind::Scalar),
     ("support_radius", ArrayKind::Scalar),
+    ("spacing", ArrayKind::Scalar),
     ("fixed", ArrayKind::UInt8),
 ];
 
@@ -152,14 +154,22 @@ impl VtkHdfWriter {
         new_1d::<i64>(&root, "NumberOfPoints", STEP_CHUNK, path)?;
         new_2d::<f64>(&root, "Points", 3, POINT_CHUNK, path)?;
         for topo in TOPOLOGIES {
-            let g = root.create_group(topo).map_err(e("create topology group"))?;
-            let chunk = if topo == "Vertices" { POINT_CHUNK } else { STEP_CHUNK };
+            let g = root
+                .create_group(topo)
+                .map_err(e("create topology group"))?;
+            let chunk = if topo == "Vertices" {
+                POINT_CHUNK
+            } else {
+                STEP_CHUNK
+            };
             new_1d::<i64>(&g, "NumberOfCells", STEP_CHUNK, path)?;
             new_1d::<i64>(&g, "NumberOfConnectivityIds", STEP_CHUNK, path)?;
             new_1d::<i64>(&g, "Offsets", chunk, path)?;
             new_1d::<i64>(&g, "Connectivity", chunk, path)?;
         }
-        let pd = root.create_group("PointData").map_err(e("create PointData"))?;
+        let pd = root
+            .create_group("PointData")
+            .map_err(e("create PointData"))?;
         for (name, kind) in POINT_ARRAYS {
             match kind {
                 ArrayKind::Scalar => new_1d::<f64>(&pd, name, POINT_CHUNK, path)?,
@@ -183,12 +193,18 @@ impl VtkHdfWriter {
         for n in ["CellOffsets", "ConnectivityIdOffsets"] {
             new_2d::<i64>(&steps, n, 4, STEP_CHUNK, path)?;
         }
-        let pdo = steps.create_group("PointDataOffsets").map_err(e("create PointDataOffsets"))?;
+        let pdo = steps
+            .create_group("PointDataOffsets")
+            .map_err(e("create PointDataOffsets"))?;
         for (name, _) in POINT_ARRAYS {
             new_1d::<i64>(&pdo, name, STEP_CHUNK, path)?;
         }
         file.close().map_err(e("close"))?;
-        Ok(VtkHdfWriter { path: path.to_path_buf(), n_steps: 0, n_points: 0 })
+        Ok(VtkHdfWriter {
+            path: path.to_path_buf(),
+            n_steps: 0,
+            n_points: 0,
+        })
     }
 
     /// Opens an existing file to append steps (for `--resume`). Every dataset is cut back to the
@@ -201,7 +217,11 @@ impl VtkHdfWriter {
         let n_steps = read_nsteps(&steps, path)?;
         let n_points = truncate_to_steps(&root, n_steps, path)?;
         file.close().map_err(h5err(path, "close"))?;
-        Ok(VtkHdfWriter { path: path.to_path_buf(), n_steps, n_points })
+        Ok(VtkHdfWriter {
+            path: path.to_path_buf(),
+            n_steps,
+            n_points,
+        })
     }
 
     /// Drops the committed steps whose time is later than `time` (s) — e.g. the steps written
@@ -214,7 +234,11 @@ impl VtkHdfWriter {
         let values: Vec<f64> = dataset(&steps, "Values", &path)?
             .read_raw()
             .map_err(h5err(&path, "read Steps/Values"))?;
-        let keep = values.iter().take(self.n_steps).take_while(|t| **t <= time).count();
+        let keep = values
+            .iter()
+            .take(self.n_steps)
+            .take_while(|t| **t <= time)
+            .count();
         self.n_points = truncate_to_steps(&root, keep, &path)?;
         steps
             .attr("NSteps")
@@ -250,15 +274,22 @@ impl VtkHdfWriter {
         let p0 = self.n_points as i64; // points, vertex cells and vertex connectivity ids before
 
         // 1. Bulk data: points, point arrays, cells.
-        let pts: Vec<[f64; 3]> = particles.position.iter().map(|x| [x[0], x[1], x[2]]).collect();
+        let pts: Vec<[f64; 3]> = particles
+            .position
+            .iter()
+            .map(|x| [x[0], x[1], x[2]])
+            .collect();
         append_2d(&dataset(&root, "Points", p)?, &pts, p)?;
         let pd = group(&root, "PointData", p)?;
         for (name, _) in POINT_ARRAYS {
             let ds = dataset(&pd, name, p)?;
             match name {
                 "velocity" => {
-                    let v: Vec<[f64; 3]> =
-                        particles.velocity.iter().map(|u| [u[0], u[1], u[2]]).collect();
+                    let v: Vec<[f64; 3]> = particles
+                        .velocity
+                        .iter()
+                        .map(|u| [u[0], u[1], u[2]])
+                        .collect();
                     append_2d(&ds, &v, p)?
                 }
                 "deviatoric_stress" => {
@@ -305,7 +336,11 @@ impl VtkHdfWriter {
         append_1d(&dataset(&steps, "NumberOfParts", p)?, &[1i64], p)?;
         append_1d(&dataset(&steps, "PointOffsets", p)?, &[p0], p)?;
         append_2d(&dataset(&steps, "CellOffsets", p)?, &[[p0, 0, 0, 0]], p)?;
-        append_2d(&dataset(&steps, "ConnectivityIdOffsets", p)?, &[[p0, 0, 0, 0]], p)?;
+        append_2d(
+            &dataset(&steps, "ConnectivityIdOffsets", p)?,
+            &[[p0, 0, 0, 0]],
+            p,
+        )?;
         let pdo = group(&steps, "PointDataOffsets", p)?;
         for (name, _) in POINT_ARRAYS {
             append_1d(&dataset(&pdo, name, p)?, &[p0], p)?;
@@ -336,6 +371,7 @@ fn scalar_field(ps: &Particles, name: &str) -> Vec<f64> {
         "volume" => ps.volume.clone(),
         "mass" => ps.mass.clone(),
         "support_radius" => ps.support_radius.clone(),
+        "spacing" => ps.spacing.clone(),
         _ => Vec::new(),
     }
 }
@@ -347,6 +383,7 @@ fn check_lengths(ps: &Particles, path: &Path) -> Result<(), IoError> {
         ("level", ps.level.len()),
         ("velocity", ps.velocity.len()),
         ("support_radius", ps.support_radius.len()),
+        ("spacing", ps.spacing.len()),
         ("volume", ps.volume.len()),
         ("mass", ps.mass.len()),
         ("density", ps.density.len()),
@@ -389,7 +426,8 @@ fn new_2d<T: H5Type>(
 }
 
 fn group(g: &Group, name: &str, path: &Path) -> Result<Group, IoError> {
-    g.group(name).map_err(|e| IoError::new(path, format!("missing group {name}: {e}")))
+    g.group(name)
+        .map_err(|e| IoError::new(path, format!("missing group {name}: {e}")))
 }
 
 fn dataset(g: &Group, name: &str, path: &Path) -> Result<Dataset, IoError> {
@@ -431,7 +469,10 @@ fn check_layout(root: &Group, path: &Path) -> Result<(), IoError> {
         .and_then(|a| a.read_scalar())
         .map_err(h5err(path, "not a VTKHDF PolyData file (Type attribute)"))?;
     if ty.as_str() != "PolyData" {
-        return Err(IoError::new(path, format!("VTKHDF Type is {:?}, expected PolyData", ty.as_str())));
+        return Err(IoError::new(
+            path,
+            format!("VTKHDF Type is {:?}, expected PolyData", ty.as_str()),
+        ));
     }
     for (name, _) in POINT_ARRAYS {
         dataset(&group(root, "PointData", path)?, name, path)?;
@@ -448,7 +489,10 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
     if counts.len() < keep {
         return Err(IoError::new(
             path,
-            format!("NSteps is {keep} but NumberOfPoints has {} entries", counts.len()),
+            format!(
+                "NSteps is {keep} but NumberOfPoints has {} entries",
+                counts.len()
+            ),
         ));
     }
     let pts: i64 = counts[..keep].iter().sum();
@@ -459,12 +503,16 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
         if have < rows {
             return Err(IoError::new(
                 path,
-                format!("dataset {} has {have} rows, {keep} steps need {rows}", ds.name()),
+                format!(
+                    "dataset {} has {have} rows, {keep} steps need {rows}",
+                    ds.name()
+                ),
             ));
         }
         if have > rows {
             shape[0] = rows;
-            ds.resize(shape).map_err(|e| IoError::new(path, format!("truncate {}: {e}", ds.name())))?;
+            ds.resize(shape)
+                .map_err(|e| IoError::new(path, format!("truncate {}: {e}", ds.name())))?;
         }
         Ok(())
     };
@@ -472,7 +520,11 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
     cut(dataset(root, "Points", path)?, pts)?;
     for topo in TOPOLOGIES {
         let g = group(root, topo, path)?;
-        let (cells, offsets) = if topo == "Vertices" { (pts, pts + keep) } else { (0, keep) };
+        let (cells, offsets) = if topo == "Vertices" {
+            (pts, pts + keep)
+        } else {
+            (0, keep)
+        };
         cut(dataset(&g, "NumberOfCells", path)?, keep)?;
         cut(dataset(&g, "NumberOfConnectivityIds", path)?, keep)?;
         cut(dataset(&g, "Offsets", path)?, offsets)?;
@@ -485,7 +537,14 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
         cut(dataset(&pd, name, path)?, pts)?;
         cut(dataset(&pdo, name, path)?, keep)?;
     }
-    for n in ["Values", "PartOffsets", "NumberOfParts", "PointOffsets", "CellOffsets", "ConnectivityIdOffsets"] {
+    for n in [
+        "Values",
+        "PartOffsets",
+        "NumberOfParts",
+        "PointOffsets",
+        "CellOffsets",
+        "ConnectivityIdOffsets",
+    ] {
         cut(dataset(&steps, n, path)?, keep)?;
     }
     Ok(pts as u64)
@@ -500,7 +559,11 @@ mod tests {
     pub(crate) fn block(n: usize, id0: u64) -> Particles {
         let mut p = Particles::default();
         for i in 0..n {
-            let x = Vec3::new(i as f64 * 1e-5, (i % 3) as f64 * 1e-5, -((i / 3) as f64) * 1e-5);
+            let x = Vec3::new(
+                i as f64 * 1e-5,
+                (i % 3) as f64 * 1e-5,
+                -((i / 3) as f64) * 1e-5,
+            );
             p.push(id0 + i as u64, (i % 2) as u8, x, 1e-5, 1.5e-5);
             p.velocity[i] = Vec3::new(i as f64, -1.0, 0.5);
             p.stress_dev[i] = SymTensor3([i as f64 * 1e6, 0.0, -(i as f64) * 1e6, 1e5, 0.0, 0.0]);
@@ -530,7 +593,8 @@ mod tests {
         let mut w = VtkHdfWriter::create(&path).unwrap();
         let counts = [10usize, 7, 4];
         for (k, n) in counts.iter().enumerate() {
-            w.write_step(k as f64 * 1e-6, &block(*n, 100 * k as u64)).unwrap();
+            w.write_step(k as f64 * 1e-6, &block(*n, 100 * k as u64))
+                .unwrap();
         }
         assert_eq!(w.n_steps(), 3);
         let f = File::open(&path).unwrap();
@@ -547,8 +611,7 @@ mod tests {
         assert_eq!(read_i64(&verts, "NumberOfConnectivityIds"), vec![10, 7, 4]);
         let offs = read_i64(&verts, "Offsets");
         assert_eq!(offs.len(), total + 3);
-        let expected_offs: Vec<i64> =
-            counts.iter().flat_map(|n| 0..=(*n as i64)).collect();
+        let expected_offs: Vec<i64> = counts.iter().flat_map(|n| 0..=(*n as i64)).collect();
         assert_eq!(offs, expected_offs);
         let conn = read_i64(&verts, "Connectivity");
         let expected_conn: Vec<i64> = counts.iter().flat_map(|n| 0..(*n as i64)).collect();
@@ -568,8 +631,14 @@ mod tests {
         assert_eq!(read_i64(&steps, "NumberOfParts"), vec![1, 1, 1]);
         assert_eq!(read_i64(&steps, "PointOffsets"), vec![0, 10, 17]);
         assert_eq!(steps.dataset("CellOffsets").unwrap().shape(), vec![3, 4]);
-        assert_eq!(read_i64(&steps, "CellOffsets"), vec![0, 0, 0, 0, 10, 0, 0, 0, 17, 0, 0, 0]);
-        assert_eq!(read_i64(&steps, "ConnectivityIdOffsets"), read_i64(&steps, "CellOffsets"));
+        assert_eq!(
+            read_i64(&steps, "CellOffsets"),
+            vec![0, 0, 0, 0, 10, 0, 0, 0, 17, 0, 0, 0]
+        );
+        assert_eq!(
+            read_i64(&steps, "ConnectivityIdOffsets"),
+            read_i64(&steps, "CellOffsets")
+        );
         let pdo = steps.group("PointDataOffsets").unwrap();
         let pd = root.group("PointData").unwrap();
         for (name, kind) in POINT_ARRAYS {
@@ -588,8 +657,8 @@ mod tests {
         let dmg: Vec<f64> = pd.dataset("damage").unwrap().read_raw().unwrap();
         assert_eq!(dmg[10 + 3], 3.0 / 7.0);
         let pts: Vec<f64> = root.dataset("Points").unwrap().read_raw().unwrap();
-        assert_eq!(pts[3 * 17 + 0], 0.0);
-        assert_eq!(pts[3 * 18 + 0], 1e-5);
+        assert_eq!(pts[3 * 17], 0.0);
+        assert_eq!(pts[3 * 18], 1e-5);
         let vm: Vec<f64> = pd.dataset("von_mises_stress").unwrap().read_raw().unwrap();
         let expect = block(7, 0).stress_dev[2].von_mises();
         assert_eq!(vm[12], expect);
@@ -608,7 +677,12 @@ mod tests {
         {
             let f = File::open_rw(&path).unwrap();
             let root = f.group("VTKHDF").unwrap();
-            append_2d(&root.dataset("Points").unwrap(), &[[9.0, 9.0, 9.0]; 3], &path).unwrap();
+            append_2d(
+                &root.dataset("Points").unwrap(),
+                &[[9.0, 9.0, 9.0]; 3],
+                &path,
+            )
+            .unwrap();
             append_1d(&root.dataset("NumberOfPoints").unwrap(), &[3i64], &path).unwrap();
         }
         let mut w = VtkHdfWriter::open_append(&path).unwrap();
@@ -623,13 +697,23 @@ mod tests {
             let steps = root.group("Steps").unwrap();
             assert_eq!(read_i64(&steps, "PointOffsets"), vec![0, 5, 9]);
             let pts: Vec<f64> = root.dataset("Points").unwrap().read_raw().unwrap();
-            assert!(pts.iter().all(|v| *v != 9.0), "torn step's points must be gone");
+            assert!(
+                pts.iter().all(|v| *v != 9.0),
+                "torn step's points must be gone"
+            );
         }
         assert_eq!(w.truncate_after_time(1.5).unwrap(), 2);
         let f = File::open(&path).unwrap();
         let root = f.group("VTKHDF").unwrap();
         assert_eq!(read_i64(&root, "NumberOfPoints"), vec![5, 4]);
-        assert_eq!(root.group("Vertices").unwrap().dataset("Offsets").unwrap().shape(), vec![11]);
+        assert_eq!(
+            root.group("Vertices")
+                .unwrap()
+                .dataset("Offsets")
+                .unwrap()
+                .shape(),
+            vec![11]
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -638,8 +722,11 @@ mod tests {
         let d = scratch("bad");
         let path = d.join("fields.vtkhdf");
         std::fs::write(&path, b"not hdf5 at all").unwrap();
-        let e = VtkHdfWriter::open_append(&path).err().expect("must fail");
-        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
+        let e = VtkHdfWriter::open_append(&path).expect_err("must fail");
+        assert!(
+            e.to_string().starts_with(&path.display().to_string()),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -650,7 +737,7 @@ mod tests {
         let mut w = VtkHdfWriter::create(&path).unwrap();
         let mut p = block(3, 0);
         p.pressure.pop();
-        let e = w.write_step(0.0, &p).err().expect("must fail");
+        let e = w.write_step(0.0, &p).expect_err("must fail");
         assert!(e.to_string().contains("pressure"), "{e}");
         assert_eq!(w.n_steps(), 0);
         let _ = std::fs::remove_dir_all(&d);
