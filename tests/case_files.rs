@@ -5,11 +5,9 @@ use std::process::{Command, ExitCode};
 
 fn files_in(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = match std::fs::read_dir(dir) {
-        Ok(rd) => rd
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-            .collect(),
+        Ok(rd) => {
+            rd.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect()
+        }
         Err(e) => panic!("cannot list {}: {e}", dir.display()),
     };
     files.sort();
@@ -30,16 +28,8 @@ fn every_case_file_validates() {
         }
     }
     let sweeps = files_in(&cases_dir().join("sweeps"));
-    for name in [
-        "angle-curve.toml",
-        "friction.toml",
-        "damage-sets.toml",
-        "velocity.toml",
-    ] {
-        assert!(
-            sweeps.iter().any(|p| p.ends_with(name)),
-            "missing sweep {name}"
-        );
+    for name in ["angle-curve.toml", "friction.toml", "damage-sets.toml", "velocity.toml"] {
+        assert!(sweeps.iter().any(|p| p.ends_with(name)), "missing sweep {name}");
     }
     for path in &sweeps {
         match fvpm::case::sweep::load_sweep(path) {
@@ -51,88 +41,45 @@ fn every_case_file_validates() {
 
 #[test]
 fn shipped_sweeps_expand_to_the_study() {
-    let load =
-        |name: &str| match fvpm::case::sweep::load_sweep(&cases_dir().join("sweeps").join(name)) {
-            Ok(s) => s,
-            Err(e) => panic!("{e}"),
-        };
+    let load = |name: &str| match fvpm::case::sweep::load_sweep(&cases_dir().join("sweeps").join(name)) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
     let angle = load("angle-curve.toml");
     assert_eq!(angle.cases.len(), 15);
-    assert_eq!(
-        angle.cases[0].name,
-        "target.model=linear-hardening,erodent.angle_deg=15"
-    );
+    assert_eq!(angle.cases[0].name, "target.model=linear-hardening,erodent.angle_deg=15");
     assert_eq!(load("friction.toml").cases.len(), 30);
     let sets = load("damage-sets.toml");
     assert_eq!(sets.cases.len(), 20);
     // Set C (index 3) at 90°: D2 = 0.20, D3 = 1.5.
     let c = &sets.cases[19].case;
     let damage = c.material.get("johnson-cook").and_then(|t| t.get("damage"));
-    assert_eq!(
-        damage
-            .and_then(|d| d.get("d2"))
-            .and_then(toml::Value::as_float),
-        Some(0.20)
-    );
-    assert_eq!(
-        damage
-            .and_then(|d| d.get("d3"))
-            .and_then(toml::Value::as_float),
-        Some(1.5)
-    );
+    assert_eq!(damage.and_then(|d| d.get("d2")).and_then(toml::Value::as_float), Some(0.20));
+    assert_eq!(damage.and_then(|d| d.get("d3")).and_then(toml::Value::as_float), Some(1.5));
     assert_eq!(c.erodent.angle_deg, 90.0);
-    assert!(load("velocity.toml")
-        .cases
-        .iter()
-        .all(|c| c.case.erodent.angle_deg == 45.0));
+    assert!(load("velocity.toml").cases.iter().all(|c| c.case.erodent.angle_deg == 45.0));
 }
 
 #[test]
 fn every_case_file_passes_fvpm_check() {
     for path in files_in(&cases_dir()) {
         let p = path.to_string_lossy().into_owned();
-        assert_eq!(
-            fvpm::cli::main_with_args(["fvpm", "check", p.as_str()]),
-            ExitCode::SUCCESS,
-            "{p}"
-        );
+        assert_eq!(fvpm::cli::main_with_args(["fvpm", "check", p.as_str()]), ExitCode::SUCCESS, "{p}");
     }
 }
 
 #[test]
 fn check_prints_a_resolved_case_that_re_reads_to_the_same_case() {
     let path = cases_dir().join("quickstart.toml");
-    let out = match Command::new(env!("CARGO_BIN_EXE_fvpm"))
-        .arg("check")
-        .arg(&path)
-        .output()
-    {
+    let out = match Command::new(env!("CARGO_BIN_EXE_fvpm")).arg("check").arg(&path).output() {
         Ok(out) => out,
         Err(e) => panic!("cannot run fvpm: {e}"),
     };
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        out.stderr.is_empty(),
-        "check wrote to stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stderr.is_empty(), "check wrote to stderr: {}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    for needle in [
-        "finest_spacing = 1e-5",
-        "youngs_modulus = 4.1e11",
-        "kappa",
-        "[steady]",
-        "# particles: ~",
-    ] {
-        assert!(
-            stdout.contains(needle),
-            "check output lacks {needle:?}:\n{stdout}"
-        );
+    for needle in ["finest_spacing = 1e-5", "youngs_modulus = 4.1e11", "kappa", "[steady]", "# particles: ~"] {
+        assert!(stdout.contains(needle), "check output lacks {needle:?}:\n{stdout}");
     }
     let reread = fvpm::case::parse_case_str(&stdout, "stdout");
     let original = fvpm::case::load_case(&path);

@@ -45,7 +45,10 @@ fn two_spheres_volumes_sum_to_union_volume() {
     let (g, nb) = geometry_of(&x, &[r1, r2]);
     let mut v = Vec::new();
     g.volumes_into(&x, &[r1, r2], &nb, &mut v);
-    let lens = PI * (r1 + r2 - d).powi(2) * (d * d + 2.0 * d * r2 - 3.0 * r2 * r2 + 2.0 * d * r1 + 6.0 * r1 * r2 - 3.0 * r1 * r1) / (12.0 * d);
+    let lens = PI
+        * (r1 + r2 - d).powi(2)
+        * (d * d + 2.0 * d * r2 - 3.0 * r2 * r2 + 2.0 * d * r1 + 6.0 * r1 * r2 - 3.0 * r1 * r1)
+        / (12.0 * d);
     let union = 4.0 / 3.0 * PI * (r1.powi(3) + r2.powi(3)) - lens;
     let sum = v[0] + v[1];
     assert!((sum - union).abs() < 1e-13 * union, "sum V = {sum}, union = {union}");
@@ -58,7 +61,8 @@ fn two_spheres_volumes_sum_to_union_volume() {
 
 fn random_cloud(n: usize, seed: u64) -> (Vec<Vec3>, Vec<f64>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let x: Vec<Vec3> = (0..n).map(|_| Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * 3.0).collect();
+    let x: Vec<Vec3> =
+        (0..n).map(|_| Vec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * 3.0).collect();
     let h: Vec<f64> = (0..n).map(|_| 0.5 + 0.5 * rng.random::<f64>()).collect();
     (x, h)
 }

@@ -14,7 +14,8 @@ fn lattice(n: usize, dx: f64, jitter: f64, seed: u64) -> Vec<Vec3> {
             for i in 0..n {
                 let mut p = Vec3::new(i as f64, j as f64, k as f64) * dx;
                 if jitter > 0.0 {
-                    p += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * (2.0 * jitter * dx);
+                    p += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5)
+                        * (2.0 * jitter * dx);
                 }
                 x.push(p);
             }
@@ -47,7 +48,12 @@ fn moment_matrix_is_identity_on_regular_lattice() {
         let err = (m - Mat3::identity()).abs().max();
         assert!(err < 1e-12, "kappa {kappa}: |M - I|_max = {err:e} > 1e-12");
         // An interior particle of a regular lattice has volume dx^3 (exact, by symmetry).
-        assert!((v[c] - dx * dx * dx).abs() < 1e-12 * dx * dx * dx, "kappa {kappa}: V = {:e}, dx^3 = {:e}", v[c], dx * dx * dx);
+        assert!(
+            (v[c] - dx * dx * dx).abs() < 1e-12 * dx * dx * dx,
+            "kappa {kappa}: V = {:e}, dx^3 = {:e}",
+            v[c],
+            dx * dx * dx
+        );
     }
 }
 
@@ -226,7 +232,12 @@ fn volume_rate_matches_finite_difference_of_exact_volumes() {
     // Smooth random velocity field plus particle noise.
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let a = Mat3::from_fn(|_, _| rng.random::<f64>() - 0.5);
-    let xdot: Vec<Vec3> = x0.iter().map(|p| a * p + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.3).collect();
+    let xdot: Vec<Vec3> = x0
+        .iter()
+        .map(|p| {
+            a * p + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.3
+        })
+        .collect();
     let (g, nb, _) = solve(&x0, &h);
     let mut rate = Vec::new();
     g.volume_rate_into(&xdot, &nb, &mut rate);

@@ -7,8 +7,8 @@
 //! precision it is printed with.
 
 use fvpm::material::{
-    load_material, Constitutive, ConstitutiveError, Damage, DamageModel, Elastic, FlowStress,
-    LinearHardening, Material, ModelName, PointInput, PointUpdate, ReturnMapTolerance, Strength,
+    load_material, Constitutive, ConstitutiveError, Damage, DamageModel, Elastic, FlowStress, LinearHardening,
+    Material, ModelName, PointInput, PointUpdate, ReturnMapTolerance, Strength,
 };
 use fvpm::math::{Mat3, SymTensor3};
 use fvpm::particles::PlasticState;
@@ -19,8 +19,7 @@ const EPS: f64 = f64::EPSILON;
 
 fn ti(model: ModelName) -> Material {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("materials/ti-6al-4v.toml");
-    load_material(&path, model, &toml::Table::new())
-        .unwrap_or_else(|e| panic!("shipped file must load: {e}"))
+    load_material(&path, model, &toml::Table::new()).unwrap_or_else(|e| panic!("shipped file must load: {e}"))
 }
 
 fn input(dt: f64, density: f64, d: SymTensor3, w: Mat3) -> PointInput {
@@ -68,13 +67,8 @@ fn elastic_step_below_yield_is_exactly_hookean() {
     // From rest: σ = λ tr(ε) I + 2G ε with ε = D Δt, density from linearised continuity.
     let eps = d.scale(dt);
     let rho = m.density0 * (1.0 - eps.trace());
-    let u = m
-        .update(&input(dt, rho, d, Mat3::zeros()), &SymTensor3::ZERO, &PlasticState::default())
-        .expect("elastic");
-    assert_eq!(
-        (u.return_map_iterations, u.d_eqps, u.d_damage, u.d_plastic_work),
-        (0, 0.0, 0.0, 0.0)
-    );
+    let u = m.update(&input(dt, rho, d, Mat3::zeros()), &SymTensor3::ZERO, &PlasticState::default()).expect("elastic");
+    assert_eq!((u.return_map_iterations, u.d_eqps, u.d_damage, u.d_plastic_work), (0, 0.0, 0.0, 0.0));
     assert_eq!(u.flow_stress, 1098e6, "elastic step reports σ_y(ε̄ᵖ, 0) = A");
     let lambda = k - 2.0 * g / 3.0;
     let hooke = SymTensor3::identity().scale(lambda * eps.trace()).add(&eps.scale(2.0 * g));
@@ -94,9 +88,7 @@ fn elastic_step_below_yield_is_exactly_hookean() {
     }
     // From a stressed state below yield: s_new = s + 2GΔt dev(D), exactly the increment.
     let s0 = SymTensor3([200e6, -150e6, -50e6, 80e6, 30e6, -60e6]);
-    let u = m
-        .update(&input(dt, m.density0, d, Mat3::zeros()), &s0, &PlasticState::default())
-        .expect("elastic");
+    let u = m.update(&input(dt, m.density0, d, Mat3::zeros()), &s0, &PlasticState::default()).expect("elastic");
     let want = s0.add(&d.dev().scale(2.0 * g * dt));
     for c in 0..6 {
         assert!(
@@ -110,11 +102,7 @@ fn elastic_step_below_yield_is_exactly_hookean() {
 }
 
 fn arb_model() -> impl Strategy<Value = ModelName> {
-    prop_oneof![
-        Just(ModelName::LinearHardening),
-        Just(ModelName::CowperSymonds),
-        Just(ModelName::JohnsonCook)
-    ]
+    prop_oneof![Just(ModelName::LinearHardening), Just(ModelName::CowperSymonds), Just(ModelName::JohnsonCook)]
 }
 
 proptest! {
@@ -171,15 +159,9 @@ fn linear_hardening_converges_in_one_iteration() {
     let d = SymTensor3([1e6, -0.5e6, -0.5e6, 2e5, 0.0, 1e5]);
     for (eqps, dt) in [(0.0, 1e-8), (0.1, 2e-8), (0.5, 3e-8)] {
         let st = PlasticState { eqps, ..PlasticState::default() };
-        let u = m
-            .update(&input(dt, m.density0, d, Mat3::zeros()), &SymTensor3::ZERO, &st)
-            .expect("converges");
+        let u = m.update(&input(dt, m.density0, d, Mat3::zeros()), &SymTensor3::ZERO, &st).expect("converges");
         assert!(u.d_eqps > 0.0, "ε̄ᵖ = {eqps}, Δt = {dt}: step must be plastic");
-        assert_eq!(
-            u.return_map_iterations, 1,
-            "ε̄ᵖ = {eqps}: {} iterations (expected 1)",
-            u.return_map_iterations
-        );
+        assert_eq!(u.return_map_iterations, 1, "ε̄ᵖ = {eqps}: {} iterations (expected 1)", u.return_map_iterations);
     }
 }
 
@@ -191,11 +173,7 @@ fn rate_dependent_models_converge_from_the_virgin_state() {
             let d = SymTensor3([rate, -0.5 * rate, -0.5 * rate, 0.0, 0.0, 0.0]);
             // Δt such that the trial overshoots yield by a factor 1.5
             let dt = 1.5 * 1098e6 / (3.0 * m.shear_modulus() * rate);
-            let u = m.update(
-                &input(dt, m.density0, d, Mat3::zeros()),
-                &SymTensor3::ZERO,
-                &PlasticState::default(),
-            );
+            let u = m.update(&input(dt, m.density0, d, Mat3::zeros()), &SymTensor3::ZERO, &PlasticState::default());
             let u = u.unwrap_or_else(|e| panic!("{model} rate {rate}: {e}"));
             assert!(u.d_eqps > 0.0 && u.return_map_iterations >= 1, "{model} rate {rate}: {u:?}");
         }
@@ -207,17 +185,10 @@ fn return_map_reports_nonconvergence_instead_of_looping() {
     let mut m = ti(ModelName::JohnsonCook);
     m.tolerance = ReturnMapTolerance { max_iterations: 1, ..ReturnMapTolerance::default() };
     let d = SymTensor3([1e6, -0.5e6, -0.5e6, 0.0, 0.0, 0.0]);
-    match m.update(
-        &input(2e-8, m.density0, d, Mat3::zeros()),
-        &SymTensor3::ZERO,
-        &PlasticState::default(),
-    ) {
+    match m.update(&input(2e-8, m.density0, d, Mat3::zeros()), &SymTensor3::ZERO, &PlasticState::default()) {
         Err(ConstitutiveError::ReturnMapDidNotConverge { residual, iterations }) => {
             assert_eq!(iterations, 1);
-            assert!(
-                residual.abs() > 1e-12 * 1098e6,
-                "residual {residual} should exceed the tolerance"
-            );
+            assert!(residual.abs() > 1e-12 * 1098e6, "residual {residual} should exceed the tolerance");
         }
         other => panic!("expected ReturnMapDidNotConverge, got {other:?}"),
     }
@@ -234,13 +205,7 @@ fn non_finite_inputs_are_errors_not_nans() {
         PointInput { density: f64::INFINITY, ..ok },
         PointInput { strain_rate: SymTensor3([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]), ..ok },
     ] {
-        assert!(
-            matches!(
-                m.update(&bad, &SymTensor3::ZERO, &st),
-                Err(ConstitutiveError::NonFinite { .. })
-            ),
-            "{bad:?}"
-        );
+        assert!(matches!(m.update(&bad, &SymTensor3::ZERO, &st), Err(ConstitutiveError::NonFinite { .. })), "{bad:?}");
     }
 }
 
@@ -285,18 +250,14 @@ fn closed_form_transcriptions_reproduce_values_txt() {
     ] {
         let (a, b, c) = ustrain(eps, g, k, 1098e6, 1092e6);
         assert!(
-            (a / 1e6 - sxx).abs() <= 5e-4
-                && (b / 1e6 - syy).abs() <= 5e-4
-                && (c - ep).abs() <= 5e-7,
+            (a / 1e6 - sxx).abs() <= 5e-4 && (b / 1e6 - syy).abs() <= 5e-4 && (c - ep).abs() <= 5e-7,
             "ε = {eps}: ({a}, {b}, {c})"
         );
     }
     // "uniaxial stress" rows: σ to 1e-3 MPa, ε̄ᵖ and lateral strain to 1e-6.
-    for (eps, s, ep, lat) in [
-        (0.005, 600.0, 0.0, -0.001550),
-        (0.02, 1109.741, 0.010752, -0.008243),
-        (0.3, 1412.744, 0.288227, -0.147763),
-    ] {
+    for (eps, s, ep, lat) in
+        [(0.005, 600.0, 0.0, -0.001550), (0.02, 1109.741, 0.010752, -0.008243), (0.3, 1412.744, 0.288227, -0.147763)]
+    {
         let (a, b, c) = ustress(eps, 120e9, 0.31, 1098e6, 1092e6);
         assert!(
             (a / 1e6 - s).abs() <= 5e-4 && (b - ep).abs() <= 5e-7 && (c - lat).abs() <= 5e-7,
@@ -326,9 +287,7 @@ fn linear_hardening_uniaxial_strain_matches_closed_form() {
         let (mut s, mut st, mut last) = (SymTensor3::ZERO, PlasticState::default(), None);
         for i in 1..=n {
             let eps = target * i as f64 / n as f64;
-            let u = m
-                .update(&input(dt, m.density0 * (-eps).exp(), d, Mat3::zeros()), &s, &st)
-                .expect("step");
+            let u = m.update(&input(dt, m.density0 * (-eps).exp(), d, Mat3::zeros()), &s, &st).expect("step");
             advance(&mut st, &u, dt);
             s = u.stress_dev;
             last = Some(u);
@@ -336,32 +295,15 @@ fn linear_hardening_uniaxial_strain_matches_closed_form() {
         let u = last.expect("n ≥ 1");
         let (sxx, syy, ep) = ustrain(target, g, k, 1098e6, 1092e6);
         let s_xx_cf = 2.0 / 3.0 * (sxx - syy);
-        assert!(
-            rel(s.0[0], s_xx_cf) <= 1e-10,
-            "ε = {target}: s_xx {} vs closed form {s_xx_cf} (rel 1e-10)",
-            s.0[0]
-        );
-        assert!(
-            rel(s.0[1], -0.5 * s_xx_cf) <= 1e-10,
-            "ε = {target}: s_yy {} vs {}",
-            s.0[1],
-            -0.5 * s_xx_cf
-        );
+        assert!(rel(s.0[0], s_xx_cf) <= 1e-10, "ε = {target}: s_xx {} vs closed form {s_xx_cf} (rel 1e-10)", s.0[0]);
+        assert!(rel(s.0[1], -0.5 * s_xx_cf) <= 1e-10, "ε = {target}: s_yy {} vs {}", s.0[1], -0.5 * s_xx_cf);
         if ep == 0.0 {
             assert_eq!(st.eqps, 0.0, "ε = {target}: elastic, ε̄ᵖ must stay 0");
         } else {
-            assert!(
-                rel(st.eqps, ep) <= 1e-10,
-                "ε = {target}: ε̄ᵖ {} vs closed form {ep} (rel 1e-10)",
-                st.eqps
-            );
+            assert!(rel(st.eqps, ep) <= 1e-10, "ε = {target}: ε̄ᵖ {} vs closed form {ep} (rel 1e-10)", st.eqps);
         }
         let p_eos = k * ((-target).exp() - 1.0);
-        assert!(
-            rel(u.pressure, p_eos) <= 1e-12,
-            "ε = {target}: p {} vs a²ρ₀(e^−ε − 1) = {p_eos}",
-            u.pressure
-        );
+        assert!(rel(u.pressure, p_eos) <= 1e-12, "ε = {target}: p {} vs a²ρ₀(e^−ε − 1) = {p_eos}", u.pressure);
         let p_cf = -(sxx + 2.0 * syy) / 3.0;
         // K(e^{−ε} − 1 + ε) = Kε²/2 (1 − ε/3 + …): within Kε²/2 (1 ± |ε|).
         let second_order = k * target * target / 2.0;
@@ -388,17 +330,14 @@ fn linear_hardening_uniaxial_stress_matches_closed_form() {
     for target in [0.005, 0.00915, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3] {
         let rate = 1e4;
         let dt = target / (rate * n as f64);
-        let (mut s, mut st, mut ev, mut lat) =
-            (SymTensor3::ZERO, PlasticState::default(), 0.0f64, 0.0f64);
+        let (mut s, mut st, mut ev, mut lat) = (SymTensor3::ZERO, PlasticState::default(), 0.0f64, 0.0f64);
         let mut d_prev = -nu * rate;
         let mut sigma_xx = 0.0;
         for _ in 0..n {
             let run = |d: f64| {
                 let dd = SymTensor3([rate, d, d, 0.0, 0.0, 0.0]);
                 let ev_new = ev + (rate + 2.0 * d) * dt;
-                let u = m
-                    .update(&input(dt, m.density0 * (1.0 - ev_new), dd, Mat3::zeros()), &s, &st)
-                    .expect("step");
+                let u = m.update(&input(dt, m.density0 * (1.0 - ev_new), dd, Mat3::zeros()), &s, &st).expect("step");
                 (u.stress_dev.0[1] - u.pressure, u)
             };
             let (mut a, mut b) = (d_prev, d_prev * (1.0 + 1e-3) - 1.0);
@@ -421,23 +360,13 @@ fn linear_hardening_uniaxial_stress_matches_closed_form() {
             sigma_xx = ub.stress_dev.0[0] - ub.pressure;
         }
         let (sig, ep, lat_cf) = ustress(target, e, nu, 1098e6, 1092e6);
-        assert!(
-            rel(sigma_xx, sig) <= 1e-9,
-            "ε = {target}: σ_xx {sigma_xx} vs closed form {sig} (rel 1e-9)"
-        );
+        assert!(rel(sigma_xx, sig) <= 1e-9, "ε = {target}: σ_xx {sigma_xx} vs closed form {sig} (rel 1e-9)");
         if ep == 0.0 {
             assert!(st.eqps <= 1e-15, "ε = {target}: elastic, ε̄ᵖ = {} should be 0", st.eqps);
         } else {
-            assert!(
-                rel(st.eqps, ep) <= 1e-9,
-                "ε = {target}: ε̄ᵖ {} vs closed form {ep} (rel 1e-9)",
-                st.eqps
-            );
+            assert!(rel(st.eqps, ep) <= 1e-9, "ε = {target}: ε̄ᵖ {} vs closed form {ep} (rel 1e-9)", st.eqps);
         }
-        assert!(
-            rel(lat, lat_cf) <= 1e-9,
-            "ε = {target}: lateral strain {lat} vs closed form {lat_cf} (rel 1e-9)"
-        );
+        assert!(rel(lat, lat_cf) <= 1e-9, "ε = {target}: lateral strain {lat} vs closed form {lat_cf} (rel 1e-9)");
     }
 }
 
@@ -464,13 +393,8 @@ fn johnson_cook_flow_stress_matches_formula_at_tabulated_points() {
                 "J-C ε̄ᵖ={ep} ε̇={rate}: measured {got} MPa, expected {} ± 0.05",
                 jcs[i]
             );
-            let formula =
-                (1098e6 + 1092e6 * ep.powf(0.93)) * (1.0 + 0.014 * (rate / 1.0f64).max(1.0).ln());
-            assert!(
-                rel(got * 1e6, formula) <= 4.0 * EPS,
-                "J-C: {} vs formula {formula}",
-                got * 1e6
-            );
+            let formula = (1098e6 + 1092e6 * ep.powf(0.93)) * (1.0 + 0.014 * (rate / 1.0f64).max(1.0).ln());
+            assert!(rel(got * 1e6, formula) <= 4.0 * EPS, "J-C: {} vs formula {formula}", got * 1e6);
             let got = cs.flow_stress(ep, *rate) / 1e6;
             assert!(
                 (got - css[i]).abs() <= 0.05,
@@ -498,12 +422,7 @@ fn jc_update_uses_pressure_over_von_mises_and_compression_delays_failure() {
         let eta = u.pressure / u.stress_dev.von_mises();
         assert!((u.triaxiality - eta).abs() <= 1e-15, "η {} vs p/σ_vm {eta}", u.triaxiality);
         let ef = m.damage.failure_strain(eta, u.d_eqps / dt);
-        assert!(
-            rel(u.d_damage, u.d_eqps / ef) <= 1e-15,
-            "ΔD {} vs Δε̄ᵖ/ε_f {}",
-            u.d_damage,
-            u.d_eqps / ef
-        );
+        assert!(rel(u.d_damage, u.d_eqps / ef) <= 1e-15, "ΔD {} vs Δε̄ᵖ/ε_f {}", u.d_damage, u.d_eqps / ef);
         got.push((u.triaxiality, u.d_damage));
     }
     assert!(got[0].0 > 0.0 && got[2].0 < 0.0, "compression → η > 0, tension → η < 0: {got:?}");
@@ -514,9 +433,7 @@ fn jc_update_uses_pressure_over_von_mises_and_compression_delays_failure() {
 fn the_two_triaxiality_conventions_agree_for_the_same_physical_state() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("materials/ti-6al-4v.toml");
     let o: toml::Table =
-        "[johnson-cook.damage]\nd3 = -0.48\ntriaxiality = \"mean-stress-over-von-mises\"\n"
-            .parse()
-            .expect("toml");
+        "[johnson-cook.damage]\nd3 = -0.48\ntriaxiality = \"mean-stress-over-von-mises\"\n".parse().expect("toml");
     let a = load_material(&path, ModelName::JohnsonCook, &o).expect("loads");
     let b = ti(ModelName::JohnsonCook);
     let d = SymTensor3([1e6, -0.4e6, -0.6e6, 1e5, 0.0, 0.0]);
@@ -535,17 +452,9 @@ fn linear_hardening_and_cowper_symonds_use_the_constant_failure_strain() {
         assert_eq!(m.damage, Damage::MaxPlasticStrain { failure_strain: 0.18 });
         let d = SymTensor3([1e6, -0.5e6, -0.5e6, 0.0, 0.0, 0.0]);
         let u = m
-            .update(
-                &input(2e-8, m.density0 * 1.01, d, Mat3::zeros()),
-                &SymTensor3::ZERO,
-                &PlasticState::default(),
-            )
+            .update(&input(2e-8, m.density0 * 1.01, d, Mat3::zeros()), &SymTensor3::ZERO, &PlasticState::default())
             .expect("step");
-        assert!(
-            rel(u.d_damage, u.d_eqps / 0.18) <= 1e-15,
-            "{model}: ΔD {} vs Δε̄ᵖ/0.18",
-            u.d_damage
-        );
+        assert!(rel(u.d_damage, u.d_eqps / 0.18) <= 1e-15, "{model}: ΔD {} vs Δε̄ᵖ/0.18", u.d_damage);
     }
 }
 
@@ -569,17 +478,8 @@ fn rigid_rotation_produces_no_spurious_stress() {
     let m = elastic_only();
     let omega_axis = nalgebra::Vector3::new(0.3, -0.5, 0.8).normalize();
     let omega = 1e6; // rad/s
-    let k = Mat3::new(
-        0.0,
-        -omega_axis.z,
-        omega_axis.y,
-        omega_axis.z,
-        0.0,
-        -omega_axis.x,
-        -omega_axis.y,
-        omega_axis.x,
-        0.0,
-    );
+    let k =
+        Mat3::new(0.0, -omega_axis.z, omega_axis.y, omega_axis.z, 0.0, -omega_axis.x, -omega_axis.y, omega_axis.x, 0.0);
     let w = k * omega;
     let theta = std::f64::consts::FRAC_PI_2;
     let n = 10_000;
@@ -610,10 +510,7 @@ fn rigid_rotation_produces_no_spurious_stress() {
     }
     let bound = (1.0 + 4.0 * (omega * dt).powi(2)).powf(n as f64 / 2.0) - 1.0;
     let drift = s.von_mises() / s0.von_mises() - 1.0;
-    assert!(
-        (0.0..=bound * (1.0 + 1e-6)).contains(&drift),
-        "σ_vm drift {drift} outside [0, {bound}]"
-    );
+    assert!((0.0..=bound * (1.0 + 1e-6)).contains(&drift), "σ_vm drift {drift} outside [0, {bound}]");
     let r = Mat3::identity() + k * theta.sin() + k * k * (1.0 - theta.cos());
     let rotated = r * c * r.transpose();
     let err = (s.to_matrix() - rotated).norm() / c.norm();
@@ -644,10 +541,7 @@ fn dienes_simple_shear_matches_closed_form() {
         let dt = h / gamma_dot;
         let mut s = SymTensor3::ZERO;
         for _ in 0..n {
-            s = m
-                .update(&input(dt, m.density0, d, w), &s, &PlasticState::default())
-                .expect("step")
-                .stress_dev;
+            s = m.update(&input(dt, m.density0, d, w), &s, &PlasticState::default()).expect("step").stress_dev;
         }
         let bound = (1.0 + h * h).powf(n as f64 / 2.0) - 1.0 + n as f64 * h.powi(3) / 3.0;
         for (got, exact, what) in [
@@ -655,10 +549,7 @@ fn dienes_simple_shear_matches_closed_form() {
             (s.0[0] / g, 1.0 - gamma.cos(), "s_xx/G"),
             (-s.0[1] / g, 1.0 - gamma.cos(), "−s_yy/G"),
         ] {
-            assert!(
-                (got - exact).abs() <= bound * 1.01,
-                "γ = {gamma}: {what} {got} vs {exact} (tol {bound})"
-            );
+            assert!((got - exact).abs() <= bound * 1.01, "γ = {gamma}: {what} {got} vs {exact} (tol {bound})");
         }
         assert!(
             (gamma.sin() - sxy).abs() <= 5e-6 && (1.0 - gamma.cos() - sxx).abs() <= 5e-6,

@@ -22,9 +22,7 @@ fn python() -> Option<PathBuf> {
         return None;
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let py = std::env::var_os("FVPM_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join(".venv/bin/python"));
+    let py = std::env::var_os("FVPM_PYTHON").map(PathBuf::from).unwrap_or_else(|| root.join(".venv/bin/python"));
     assert!(
         py.exists(),
         "Python interpreter {} not found. Create it with\n  python3 -m venv {} && {}/bin/pip install -r {}\n\
@@ -46,11 +44,7 @@ fn target(crater: f64) -> Particles {
     for k in 0..4 {
         for j in 0..6 {
             for i in 0..6 {
-                let x = Vec3::new(
-                    (i as f64 - 2.5) * dx,
-                    (j as f64 - 2.5) * dx,
-                    -(k as f64) * dx,
-                );
+                let x = Vec3::new((i as f64 - 2.5) * dx, (j as f64 - 2.5) * dx, -(k as f64) * dx);
                 let r = (x - Vec3::new(0.0, 0.0, 0.0)).norm();
                 if r >= crater {
                     p.push(id, 0, x, dx, 1.4 * dx);
@@ -117,17 +111,8 @@ fn run(py: &Path, args: &[&str]) {
 
 fn check_png(path: &Path, min_bytes: u64) {
     let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(
-        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
-        "{} is not a PNG",
-        path.display()
-    );
-    assert!(
-        bytes.len() as u64 >= min_bytes,
-        "{}: {} bytes, expected ≥ {min_bytes}",
-        path.display(),
-        bytes.len()
-    );
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG", path.display());
+    assert!(bytes.len() as u64 >= min_bytes, "{}: {} bytes, expected ≥ {min_bytes}", path.display(), bytes.len());
 }
 
 #[test]
@@ -257,14 +242,7 @@ print("ok", f)
 
     let erosion = dir.join("erosion.png");
     let script = root.join("postprocess/plot_erosion.py");
-    run(
-        &py,
-        &[
-            script.to_str().unwrap(),
-            dir.to_str().unwrap(),
-            erosion.to_str().unwrap(),
-        ],
-    );
+    run(&py, &[script.to_str().unwrap(), dir.to_str().unwrap(), erosion.to_str().unwrap()]);
     check_png(&erosion, 10_000);
 
     if std::env::var_os("FVPM_KEEP_TEST_OUTPUT").is_none() {

@@ -47,7 +47,14 @@ fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
         *v = Vec3::new((k * x.y).sin(), (k * x.z).cos(), (k * x.x).sin()) * 5.0
             + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
     }
-    let (mut w, mut s) = setup(p, mat, free_params(), c);
+    let mut prm = free_params();
+    if let Ok(v) = std::env::var("MINDET") {
+        prm.min_moment_det = v.parse().unwrap();
+    }
+    if std::env::var("NOREC").is_ok() {
+        prm.reconstruct = false;
+    }
+    let (mut w, mut s) = setup(p, mat, prm, c);
     let e0 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
     let mut worst = 0.0f64;
     for _ in 0..1000 {
@@ -58,7 +65,11 @@ fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
     }
     assert!(w.energy.plastic_work == 0.0, "the vibration must stay elastic");
     assert!(w.energy.flux_dissipation > 0.0, "the Riemann flux must dissipate");
-    assert!(worst < 0.01, "energy balance error {worst:.4} > 1 % (dissipated {:.3e} J of {e0:.3e} J)", w.energy.flux_dissipation);
+    assert!(
+        worst < 0.01,
+        "energy balance error {worst:.4} > 1 % (dissipated {:.3e} J of {e0:.3e} J)",
+        w.energy.flux_dissipation
+    );
 }
 
 #[test]
@@ -83,7 +94,10 @@ fn results_bitwise_identical_for_1_and_2_threads() {
     };
     let a = run(1);
     let b = run(2);
-    assert!(a.0.iter().zip(&b.0).all(|(x, y)| x.iter().zip(y.iter()).all(|(p, q)| p.to_bits() == q.to_bits())), "positions differ");
+    assert!(
+        a.0.iter().zip(&b.0).all(|(x, y)| x.iter().zip(y.iter()).all(|(p, q)| p.to_bits() == q.to_bits())),
+        "positions differ"
+    );
     assert_eq!(a.1, b.1, "stresses differ");
     assert_eq!(a.2, b.2, "energy books differ");
 }

@@ -349,11 +349,7 @@ pub struct Steady {
 
 impl Default for Steady {
     fn default() -> Self {
-        Steady {
-            min_impacts: 20,
-            early_stop: false,
-            confidence: 0.95,
-        }
+        Steady { min_impacts: 20, early_stop: false, confidence: 0.95 }
     }
 }
 
@@ -369,22 +365,15 @@ impl ResolvedCase {
     /// exponent for small and large magnitudes (`finest_spacing = 5.3e-6`,
     /// `youngs_modulus = 4.1e11`).
     pub fn to_toml_string(&self) -> Result<String, InputError> {
-        let raw = toml::to_string(self).map_err(|e| {
-            InputError::new(
-                "case.toml",
-                "case",
-                format!("cannot be written as TOML: {e}"),
-            )
-        })?;
+        let raw = toml::to_string(self)
+            .map_err(|e| InputError::new("case.toml", "case", format!("cannot be written as TOML: {e}")))?;
         if raw.contains("'''") || raw.contains("\"\"\"") {
             return Ok(raw); // multi-line strings: leave every line as toml wrote it
         }
         let mut out = String::with_capacity(raw.len());
         for line in raw.lines() {
             match line.split_once(" = ") {
-                Some((key, value))
-                    if value.contains('.') && !value.contains(['"', '\'', '[', '{']) =>
-                {
+                Some((key, value)) if value.contains('.') && !value.contains(['"', '\'', '[', '{']) => {
                     match value.parse::<f64>() {
                         Ok(v) => out.push_str(&format!("{key} = {}", toml_float(v))),
                         Err(_) => out.push_str(line),
@@ -399,13 +388,8 @@ impl ResolvedCase {
 
     /// The case as a TOML table (every key present).
     pub fn to_table(&self) -> Result<toml::Table, InputError> {
-        toml::Table::try_from(self).map_err(|e| {
-            InputError::new(
-                "case.toml",
-                "case",
-                format!("cannot be written as TOML: {e}"),
-            )
-        })
+        toml::Table::try_from(self)
+            .map_err(|e| InputError::new("case.toml", "case", format!("cannot be written as TOML: {e}")))
     }
 
     /// A copy with the value at `key_path` replaced (see [`apply_override`]), resolved and
@@ -417,8 +401,7 @@ impl ResolvedCase {
         file_label: &str,
     ) -> Result<ResolvedCase, InputError> {
         let mut table = self.to_table()?;
-        apply_override(&mut table, key_path, value)
-            .map_err(|reason| InputError::new(file_label, key_path, reason))?;
+        apply_override(&mut table, key_path, value).map_err(|reason| InputError::new(file_label, key_path, reason))?;
         resolve_table(table, file_label, None)
     }
 
@@ -513,13 +496,8 @@ pub fn parse_case_str(text: &str, file_label: &str) -> Result<ResolvedCase, Inpu
 /// Reads a UTF-8 input file; a missing or unreadable file is an [`InputError`] with key
 /// `file`.
 pub(crate) fn read_input_file(path: &Path, label: &str) -> Result<String, InputError> {
-    std::fs::read_to_string(path).map_err(|e| {
-        InputError::new(
-            label,
-            "file",
-            format!("cannot be read: {}", one_line(&e.to_string())),
-        )
-    })
+    std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(label, "file", format!("cannot be read: {}", one_line(&e.to_string()))))
 }
 
 /// Parses TOML text into a table; syntax errors are located by line and column.
@@ -541,27 +519,25 @@ pub(crate) fn resolve_table(
     text: Option<&str>,
 ) -> Result<ResolvedCase, InputError> {
     check_unknown_keys(&table, file_label)?;
-    let case: Case = toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            // Deserialising from a span-less value appends "in `a.b`" naming the key path.
-            let shown = e.to_string();
-            let key = shown
-                .lines()
-                .rev()
-                .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
-                .map(str::to_owned)
-                .unwrap_or_else(|| "case".to_owned());
-            let mut reason = one_line(e.message());
-            if let Some(text) = text {
-                if let Err(located) = toml::from_str::<Case>(text) {
-                    if let Some(span) = located.span() {
-                        reason = format!("{reason} ({})", line_column(text, span.start));
-                    }
+    let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+        // Deserialising from a span-less value appends "in `a.b`" naming the key path.
+        let shown = e.to_string();
+        let key = shown
+            .lines()
+            .rev()
+            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
+            .map(str::to_owned)
+            .unwrap_or_else(|| "case".to_owned());
+        let mut reason = one_line(e.message());
+        if let Some(text) = text {
+            if let Err(located) = toml::from_str::<Case>(text) {
+                if let Some(span) = located.span() {
+                    reason = format!("{reason} ({})", line_column(text, span.start));
                 }
             }
-            InputError::new(file_label, key, reason)
-        })?;
+        }
+        InputError::new(file_label, key, reason)
+    })?;
     let resolved = case.resolve();
     validate(&resolved, file_label)?;
     Ok(resolved)
@@ -575,18 +551,9 @@ fn schema() -> toml::Table {
 
 /// Rejects keys that are not in the schema (below `material`, anything goes).
 fn check_unknown_keys(table: &toml::Table, file_label: &str) -> Result<(), InputError> {
-    fn walk(
-        user: &toml::Table,
-        schema: &toml::Table,
-        prefix: &str,
-        file: &str,
-    ) -> Result<(), InputError> {
+    fn walk(user: &toml::Table, schema: &toml::Table, prefix: &str, file: &str) -> Result<(), InputError> {
         for (key, value) in user {
-            let path = if prefix.is_empty() {
-                key.clone()
-            } else {
-                format!("{prefix}.{key}")
-            };
+            let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
             if path == "material" {
                 continue;
             }
@@ -619,19 +586,16 @@ fn check_unknown_keys(table: &toml::Table, file_label: &str) -> Result<(), Input
 /// `material` are free-form (`material.johnson-cook.damage.d3`) and are checked later by the
 /// material loader. Types and ranges are checked when the table is resolved. Returns the reason
 /// when the path is not a valid key path.
-pub fn apply_override(
-    table: &mut toml::Table,
-    key_path: &str,
-    value: toml::Value,
-) -> Result<(), String> {
+pub fn apply_override(table: &mut toml::Table, key_path: &str, value: toml::Value) -> Result<(), String> {
     let parts: Vec<&str> = key_path.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(format!("`{key_path}` is not a dotted key path"));
     }
     if parts[0] == "material" {
         if parts.len() < 2 {
-            return Err("a material override needs a key below `material`, e.g. material.johnson-cook.damage.d3"
-                .to_owned());
+            return Err(
+                "a material override needs a key below `material`, e.g. material.johnson-cook.damage.d3".to_owned()
+            );
         }
     } else {
         let schema = schema();
@@ -659,9 +623,7 @@ pub fn apply_override(
             walked.push('.');
         }
         walked.push_str(part);
-        let entry = node
-            .entry((*part).to_owned())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = node.entry((*part).to_owned()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         node = match entry {
             toml::Value::Table(t) => t,
             _ => return Err(format!("`{walked}` is a value, not a section")),
@@ -697,11 +659,7 @@ fn toml_float(v: f64) -> String {
         return "nan".to_owned();
     }
     if v.is_infinite() {
-        return if v > 0.0 {
-            "inf".to_owned()
-        } else {
-            "-inf".to_owned()
-        };
+        return if v > 0.0 { "inf".to_owned() } else { "-inf".to_owned() };
     }
     let a = v.abs();
     if a != 0.0 && !(1e-3..1e6).contains(&a) {
@@ -758,18 +716,8 @@ mod tests {
         let back = parse_case_str(&text, "case.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
         assert_eq!(back, c, "re-read case.toml differs:\n{text}");
         // Every key is written out.
-        for key in [
-            "finest_spacing",
-            "kappa",
-            "start_gap",
-            "relaxation_damping",
-            "confidence",
-            "d3",
-        ] {
-            assert!(
-                text.contains(key),
-                "`{key}` missing from resolved TOML:\n{text}"
-            );
+        for key in ["finest_spacing", "kappa", "start_gap", "relaxation_damping", "confidence", "d3"] {
+            assert!(text.contains(key), "`{key}` missing from resolved TOML:\n{text}");
         }
     }
 
@@ -778,22 +726,15 @@ mod tests {
         // Deserialising the full default table as a `Case` exercises every Option field: a key
         // present in `ResolvedCase` but missing from `Case` would be rejected as unknown.
         let table = schema();
-        let case: Case = toml::Value::Table(table.clone())
-            .try_into()
-            .unwrap_or_else(|e| panic!("{e}"));
+        let case: Case = toml::Value::Table(table.clone()).try_into().unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(case.resolve(), ResolvedCase::default());
-        assert_eq!(
-            table.len(),
-            5,
-            "sections: {:?}",
-            table.keys().collect::<Vec<_>>()
-        );
+        assert_eq!(table.len(), 5, "sections: {:?}", table.keys().collect::<Vec<_>>());
     }
 
     #[test]
     fn integer_values_are_accepted_for_real_keys() {
-        let c = parse_case_str("[erodent]\nvelocity = 80\nangle_deg = 90\n", "t.toml")
-            .unwrap_or_else(|e| panic!("{e}"));
+        let c =
+            parse_case_str("[erodent]\nvelocity = 80\nangle_deg = 90\n", "t.toml").unwrap_or_else(|e| panic!("{e}"));
         assert_eq!((c.erodent.velocity, c.erodent.angle_deg), (80.0, 90.0));
     }
 
@@ -825,23 +766,15 @@ mod tests {
     #[test]
     fn negative_velocity_matches_the_contract_message() {
         let e = err("[erodent]\nvelocity = -55\n");
-        assert_eq!(
-            e.to_string(),
-            "t.toml: erodent.velocity: must be > 0, got -55"
-        );
+        assert_eq!(e.to_string(), "t.toml: erodent.velocity: must be > 0, got -55");
     }
 
     #[test]
     fn override_sets_schema_and_material_paths() {
         let mut t = toml::Table::new();
-        apply_override(&mut t, "erodent.angle_deg", toml::Value::Integer(15))
+        apply_override(&mut t, "erodent.angle_deg", toml::Value::Integer(15)).unwrap_or_else(|e| panic!("{e}"));
+        apply_override(&mut t, "material.johnson-cook.damage.d3", toml::Value::Float(1.2))
             .unwrap_or_else(|e| panic!("{e}"));
-        apply_override(
-            &mut t,
-            "material.johnson-cook.damage.d3",
-            toml::Value::Float(1.2),
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
         let c = resolve_table(t, "t", None).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(c.erodent.angle_deg, 15.0);
         let d3 = c
@@ -856,18 +789,8 @@ mod tests {
     #[test]
     fn override_rejects_unknown_paths_and_sections() {
         let mut t = toml::Table::new();
-        for bad in [
-            "erodent.angle",
-            "erodent",
-            "wind.speed",
-            "material",
-            "erodent..x",
-            "",
-        ] {
-            assert!(
-                apply_override(&mut t, bad, toml::Value::Integer(1)).is_err(),
-                "{bad:?} accepted"
-            );
+        for bad in ["erodent.angle", "erodent", "wind.speed", "material", "erodent..x", ""] {
+            assert!(apply_override(&mut t, bad, toml::Value::Integer(1)).is_err(), "{bad:?} accepted");
         }
         assert!(t.is_empty(), "a rejected override changed the table: {t:?}");
     }
@@ -883,23 +806,9 @@ mod tests {
 
     #[test]
     fn toml_floats_read_back_exactly() {
-        for v in [
-            5.3e-6,
-            410e9,
-            3100.0,
-            0.17,
-            0.0,
-            -55.0,
-            0.1 + 0.2,
-            1.0e-300,
-            f64::MAX,
-            123456.789,
-        ] {
+        for v in [5.3e-6, 410e9, 3100.0, 0.17, 0.0, -55.0, 0.1 + 0.2, 1.0e-300, f64::MAX, 123456.789] {
             let text = format!("x = {}", toml_float(v));
-            let back = text
-                .parse::<toml::Table>()
-                .ok()
-                .and_then(|t| t.get("x").and_then(toml::Value::as_float));
+            let back = text.parse::<toml::Table>().ok().and_then(|t| t.get("x").and_then(toml::Value::as_float));
             assert_eq!(back, Some(v), "{text}");
         }
         assert_eq!(toml_float(5.3e-6), "5.3e-6");

@@ -113,18 +113,16 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, InputError> {
 /// path is taken relative to `base_dir`.
 pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<Sweep, InputError> {
     let table = parse_table(text, file_label)?;
-    let file: SweepFile = toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            let key = e
-                .to_string()
-                .lines()
-                .rev()
-                .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
-                .map(str::to_owned)
-                .unwrap_or_else(|| "sweep".to_owned());
-            InputError::new(file_label, key, super::one_line(e.message()))
-        })?;
+    let file: SweepFile = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+        let key = e
+            .to_string()
+            .lines()
+            .rev()
+            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
+            .map(str::to_owned)
+            .unwrap_or_else(|| "sweep".to_owned());
+        InputError::new(file_label, key, super::one_line(e.message()))
+    })?;
     let err = |key: &str, reason: String| InputError::new(file_label, key, reason);
 
     // The base case, validated on its own: its errors name its own file.
@@ -137,30 +135,18 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
         }
         toml::Value::Table(t) => (format!("{file_label} [base]"), t, None),
         other => {
-            return Err(err(
-                "base",
-                format!(
-                    "must be a case file path or a [base] table, got a {}",
-                    other.type_str()
-                ),
-            ))
+            return Err(err("base", format!("must be a case file path or a [base] table, got a {}", other.type_str())))
         }
     };
     resolve_table(base_table.clone(), &base_label, base_text.as_deref())?;
 
     // Axes: valid paths, scalar values, no duplicates.
     if file.axis.is_empty() {
-        return Err(err(
-            "axis",
-            "a sweep needs at least one [[axis]]".to_owned(),
-        ));
+        return Err(err("axis", "a sweep needs at least one [[axis]]".to_owned()));
     }
     for (i, axis) in file.axis.iter().enumerate() {
         if file.axis[..i].iter().any(|a| a.key == axis.key) {
-            return Err(err(
-                &axis.key,
-                "the same key is swept by two axes".to_owned(),
-            ));
+            return Err(err(&axis.key, "the same key is swept by two axes".to_owned()));
         }
         if axis.values.is_empty() {
             return Err(err(&axis.key, "axis has no values".to_owned()));
@@ -168,23 +154,13 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
         if let Some(v) = axis.values.iter().find(|v| {
             !matches!(
                 v,
-                toml::Value::Integer(_)
-                    | toml::Value::Float(_)
-                    | toml::Value::String(_)
-                    | toml::Value::Boolean(_)
+                toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::String(_) | toml::Value::Boolean(_)
             )
         }) {
-            return Err(err(
-                &axis.key,
-                format!(
-                    "values must be numbers, strings or booleans, got a {}",
-                    v.type_str()
-                ),
-            ));
+            return Err(err(&axis.key, format!("values must be numbers, strings or booleans, got a {}", v.type_str())));
         }
         let mut probe = toml::Table::new();
-        apply_override(&mut probe, &axis.key, axis.values[0].clone())
-            .map_err(|reason| err(&axis.key, reason))?;
+        apply_override(&mut probe, &axis.key, axis.values[0].clone()).map_err(|reason| err(&axis.key, reason))?;
         if file.mode == SweepMode::Zip && axis.group.is_some() {
             return Err(err(
                 &axis.key,
@@ -220,19 +196,10 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
             None => groups.push((name, vec![i])),
         }
     }
-    let lengths: Vec<usize> = groups
-        .iter()
-        .map(|(_, m)| file.axis[m[0]].values.len())
-        .collect();
-    let total = lengths
-        .iter()
-        .try_fold(1usize, |acc, &l| acc.checked_mul(l))
-        .unwrap_or(usize::MAX);
+    let lengths: Vec<usize> = groups.iter().map(|(_, m)| file.axis[m[0]].values.len()).collect();
+    let total = lengths.iter().try_fold(1usize, |acc, &l| acc.checked_mul(l)).unwrap_or(usize::MAX);
     if total > MAX_SWEEP_CASES {
-        return Err(err(
-            "axis",
-            format!("the sweep expands to {total} cases, more than {MAX_SWEEP_CASES}"),
-        ));
+        return Err(err("axis", format!("the sweep expands to {total} cases, more than {MAX_SWEEP_CASES}")));
     }
 
     // Expand: odometer over the groups, last group fastest.
@@ -245,17 +212,9 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
                 chosen[a] = index[g];
             }
         }
-        let values: Vec<(String, toml::Value)> = file
-            .axis
-            .iter()
-            .zip(&chosen)
-            .map(|(axis, &k)| (axis.key.clone(), axis.values[k].clone()))
-            .collect();
-        let name = values
-            .iter()
-            .map(|(k, v)| format!("{k}={}", folder_value(v)))
-            .collect::<Vec<_>>()
-            .join(",");
+        let values: Vec<(String, toml::Value)> =
+            file.axis.iter().zip(&chosen).map(|(axis, &k)| (axis.key.clone(), axis.values[k].clone())).collect();
+        let name = values.iter().map(|(k, v)| format!("{k}={}", folder_value(v))).collect::<Vec<_>>().join(",");
         let mut table = base_table.clone();
         for (key, value) in &values {
             apply_override(&mut table, key, value.clone()).map_err(|reason| err(key, reason))?;
@@ -265,10 +224,7 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
             InputError::new(file_label, e.key, reason)
         })?;
         if cases.iter().any(|c: &SweepCase| c.name == name) {
-            return Err(err(
-                &values[0].0,
-                format!("two sweep cases share the folder name {name}"),
-            ));
+            return Err(err(&values[0].0, format!("two sweep cases share the folder name {name}")));
         }
         cases.push(SweepCase { name, case, values });
         // Advance the odometer.
@@ -280,12 +236,7 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
             index[g] = 0;
         }
     }
-    Ok(Sweep {
-        base_label,
-        mode: file.mode,
-        keys: file.axis.iter().map(|a| a.key.clone()).collect(),
-        cases,
-    })
+    Ok(Sweep { base_label, mode: file.mode, keys: file.axis.iter().map(|a| a.key.clone()).collect(), cases })
 }
 
 /// A value as written in a folder name: integers and floats in shortest form, strings as they
@@ -298,15 +249,7 @@ pub fn folder_value(value: &toml::Value) -> String {
         toml::Value::Boolean(b) => b.to_string(),
         other => other.to_string(),
     };
-    raw.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_' | '+') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
+    raw.chars().map(|c| if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_' | '+') { c } else { '_' }).collect()
 }
 
 #[cfg(test)]
@@ -366,12 +309,7 @@ mod tests {
                 "material.johnson-cook.damage.d2=0.2,material.johnson-cook.damage.d3=1.5",
             ]
         );
-        let d3 = s.cases[1]
-            .case
-            .material
-            .get("johnson-cook")
-            .and_then(|t| t.get("damage"))
-            .and_then(|t| t.get("d3"));
+        let d3 = s.cases[1].case.material.get("johnson-cook").and_then(|t| t.get("damage")).and_then(|t| t.get("d3"));
         assert_eq!(d3, Some(&toml::Value::Float(1.5)));
     }
 
@@ -384,11 +322,11 @@ mod tests {
         ))
         .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(s.cases.len(), 6);
-        assert_eq!(s.cases[4].name, "material.johnson-cook.damage.d2=0.2,material.johnson-cook.damage.d3=1.5,erodent.velocity=55");
         assert_eq!(
-            s.cases[4].values[2],
-            ("erodent.velocity".to_owned(), toml::Value::Integer(55))
+            s.cases[4].name,
+            "material.johnson-cook.damage.d2=0.2,material.johnson-cook.damage.d3=1.5,erodent.velocity=55"
         );
+        assert_eq!(s.cases[4].values[2], ("erodent.velocity".to_owned(), toml::Value::Integer(55)));
     }
 
     #[test]
@@ -426,23 +364,15 @@ mod tests {
 
     #[test]
     fn invalid_base_is_reported_against_the_base() {
-        let e = parse(
-            "[base.erodent]\nvelocity = -1\n[[axis]]\nkey = \"erodent.seed\"\nvalues = [1, 2]\n",
-        );
-        assert_eq!(
-            e.map_err(|e| (e.file, e.key)),
-            Err(("s.toml [base]".to_owned(), "erodent.velocity".to_owned()))
-        );
-        let e =
-            parse("base = \"no-such-case.toml\"\n[[axis]]\nkey = \"erodent.seed\"\nvalues = [1]\n");
+        let e = parse("[base.erodent]\nvelocity = -1\n[[axis]]\nkey = \"erodent.seed\"\nvalues = [1, 2]\n");
+        assert_eq!(e.map_err(|e| (e.file, e.key)), Err(("s.toml [base]".to_owned(), "erodent.velocity".to_owned())));
+        let e = parse("base = \"no-such-case.toml\"\n[[axis]]\nkey = \"erodent.seed\"\nvalues = [1]\n");
         assert_eq!(e.map_err(|e| e.key), Err("file".to_owned()));
         let e = parse("base = 3\n[[axis]]\nkey = \"erodent.seed\"\nvalues = [1]\n");
         assert_eq!(e.map_err(|e| e.key), Err("base".to_owned()));
         let e = parse(INLINE);
         assert_eq!(e.map_err(|e| e.key), Err("axis".to_owned()));
-        let e = parse(&format!(
-            "{INLINE}[[axis]]\nkey = \"erodent.seed\"\nvalue = [1]\n"
-        ));
+        let e = parse(&format!("{INLINE}[[axis]]\nkey = \"erodent.seed\"\nvalue = [1]\n"));
         assert!(e.is_err());
     }
 

@@ -54,25 +54,18 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     if !is_plain_stem(&t.material) {
         return err(
             "target.material",
-            format!("must be a file stem in materials/ (letters, digits, '-', '_', '.'; no path), got {:?}", t.material),
-        );
-    }
-    if !MODEL_NAMES.contains(&t.model.as_str()) {
-        return err(
-            "target.model",
             format!(
-                "unknown model {:?}, expected one of {}",
-                t.model,
-                MODEL_NAMES.join(", ")
+                "must be a file stem in materials/ (letters, digits, '-', '_', '.'; no path), got {:?}",
+                t.material
             ),
         );
     }
+    if !MODEL_NAMES.contains(&t.model.as_str()) {
+        return err("target.model", format!("unknown model {:?}, expected one of {}", t.model, MODEL_NAMES.join(", ")));
+    }
     positive(file, "target.finest_spacing", t.finest_spacing)?;
     if t.levels < 1 || t.levels > MAX_LEVELS {
-        return err(
-            "target.levels",
-            format!("must be in 1..={MAX_LEVELS}, got {}", t.levels),
-        );
+        return err("target.levels", format!("must be in 1..={MAX_LEVELS}, got {}", t.levels));
     }
     positive(file, "target.kappa", t.kappa)?;
     if !(KAPPA_MIN..=KAPPA_MAX).contains(&t.kappa) {
@@ -87,19 +80,10 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     positive(file, "target.fine_width", t.fine_width)?;
     positive(file, "target.fine_depth", t.fine_depth)?;
     if t.buffer_layers < 1 {
-        return err(
-            "target.buffer_layers",
-            format!("must be >= 1, got {}", t.buffer_layers),
-        );
+        return err("target.buffer_layers", format!("must be >= 1, got {}", t.buffer_layers));
     }
     if t.fixed_layers < 1 {
-        return err(
-            "target.fixed_layers",
-            format!(
-                "must be >= 1 (the block must be held), got {}",
-                t.fixed_layers
-            ),
-        );
+        return err("target.fixed_layers", format!("must be >= 1 (the block must be held), got {}", t.fixed_layers));
     }
     non_negative(file, "target.damping_rate", t.damping_rate)?;
 
@@ -108,24 +92,15 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     positive(file, "erodent.density", e.density)?;
     positive(file, "erodent.youngs_modulus", e.youngs_modulus)?;
     if !(e.poisson_ratio > 0.0 && e.poisson_ratio < 0.5) {
-        return err(
-            "erodent.poisson_ratio",
-            format!("must be in (0, 0.5), got {}", fmt_num(e.poisson_ratio)),
-        );
+        return err("erodent.poisson_ratio", format!("must be in (0, 0.5), got {}", fmt_num(e.poisson_ratio)));
     }
     positive(file, "erodent.velocity", e.velocity)?;
     if !(e.angle_deg > 0.0 && e.angle_deg <= 90.0) {
-        return err(
-            "erodent.angle_deg",
-            format!("must be in (0, 90], got {}", fmt_num(e.angle_deg)),
-        );
+        return err("erodent.angle_deg", format!("must be in (0, 90], got {}", fmt_num(e.angle_deg)));
     }
     non_negative(file, "erodent.friction", e.friction)?;
     if e.impacts < 1 {
-        return err(
-            "erodent.impacts",
-            format!("must be >= 1, got {}", e.impacts),
-        );
+        return err("erodent.impacts", format!("must be >= 1, got {}", e.impacts));
     }
     non_negative(file, "erodent.spot_diameter", e.spot_diameter)?;
     non_negative(file, "erodent.start_gap", e.start_gap)?;
@@ -173,42 +148,24 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
 
     // [numerics]
     if !(n.cfl > 0.0 && n.cfl <= 1.0) {
-        return err(
-            "numerics.cfl",
-            format!("must be in (0, 1], got {}", fmt_num(n.cfl)),
-        );
+        return err("numerics.cfl", format!("must be in (0, 1], got {}", fmt_num(n.cfl)));
     }
     if !(n.penalty_factor.is_finite() && n.penalty_factor >= 1.0) {
-        return err(
-            "numerics.penalty_factor",
-            format!("must be >= 1, got {}", fmt_num(n.penalty_factor)),
-        );
+        return err("numerics.penalty_factor", format!("must be >= 1, got {}", fmt_num(n.penalty_factor)));
     }
     positive(file, "numerics.max_impact_time", n.max_impact_time)?;
     non_negative(file, "numerics.relaxation_time", n.relaxation_time)?;
     non_negative(file, "numerics.relaxation_damping", n.relaxation_damping)?;
     if !(n.geometry_tolerance >= 0.0 && n.geometry_tolerance < 1.0) {
-        return err(
-            "numerics.geometry_tolerance",
-            format!("must be in [0, 1), got {}", fmt_num(n.geometry_tolerance)),
-        );
+        return err("numerics.geometry_tolerance", format!("must be in [0, 1), got {}", fmt_num(n.geometry_tolerance)));
     }
 
     // [steady]
     if s.min_impacts < 2 {
-        return err(
-            "steady.min_impacts",
-            format!(
-                "must be >= 2 (a slope needs two points), got {}",
-                s.min_impacts
-            ),
-        );
+        return err("steady.min_impacts", format!("must be >= 2 (a slope needs two points), got {}", s.min_impacts));
     }
     if !(s.confidence > 0.0 && s.confidence < 1.0) {
-        return err(
-            "steady.confidence",
-            format!("must be in (0, 1), got {}", fmt_num(s.confidence)),
-        );
+        return err("steady.confidence", format!("must be in (0, 1), got {}", fmt_num(s.confidence)));
     }
     Ok(())
 }
@@ -218,11 +175,7 @@ fn positive(file: &str, key: &str, value: f64) -> Result<(), InputError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(InputError::new(
-            file,
-            key,
-            format!("must be > 0, got {}", fmt_num(value)),
-        ))
+        Err(InputError::new(file, key, format!("must be > 0, got {}", fmt_num(value))))
     }
 }
 
@@ -231,11 +184,7 @@ fn non_negative(file: &str, key: &str, value: f64) -> Result<(), InputError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(InputError::new(
-            file,
-            key,
-            format!("must be >= 0, got {}", fmt_num(value)),
-        ))
+        Err(InputError::new(file, key, format!("must be >= 0, got {}", fmt_num(value))))
     }
 }
 
@@ -243,9 +192,7 @@ fn non_negative(file: &str, key: &str, value: f64) -> Result<(), InputError> {
 fn is_plain_stem(stem: &str) -> bool {
     !stem.is_empty()
         && !stem.starts_with('.')
-        && stem
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+        && stem.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
 }
 
 #[cfg(test)]
@@ -267,72 +214,33 @@ mod tests {
     fn each_rule_names_its_key() {
         let k = |s: &str| Some(s.to_owned());
         assert_eq!(key_of(|c| c.erodent.velocity = 0.0), k("erodent.velocity"));
-        assert_eq!(
-            key_of(|c| c.erodent.velocity = f64::INFINITY),
-            k("erodent.velocity")
-        );
-        assert_eq!(
-            key_of(|c| c.erodent.angle_deg = f64::NAN),
-            k("erodent.angle_deg")
-        );
+        assert_eq!(key_of(|c| c.erodent.velocity = f64::INFINITY), k("erodent.velocity"));
+        assert_eq!(key_of(|c| c.erodent.angle_deg = f64::NAN), k("erodent.angle_deg"));
         assert_eq!(key_of(|c| c.erodent.angle_deg = 90.0), None);
-        assert_eq!(
-            key_of(|c| c.erodent.angle_deg = 90.5),
-            k("erodent.angle_deg")
-        );
-        assert_eq!(
-            key_of(|c| c.erodent.poisson_ratio = 0.5),
-            k("erodent.poisson_ratio")
-        );
+        assert_eq!(key_of(|c| c.erodent.angle_deg = 90.5), k("erodent.angle_deg"));
+        assert_eq!(key_of(|c| c.erodent.poisson_ratio = 0.5), k("erodent.poisson_ratio"));
         assert_eq!(key_of(|c| c.erodent.friction = 0.0), None);
         assert_eq!(key_of(|c| c.erodent.friction = -0.1), k("erodent.friction"));
         assert_eq!(key_of(|c| c.target.kappa = 0.86), k("target.kappa"));
         assert_eq!(key_of(|c| c.target.kappa = 2.01), k("target.kappa"));
         assert_eq!(key_of(|c| c.target.levels = 7), k("target.levels"));
         assert_eq!(key_of(|c| c.target.levels = 6), None);
-        assert_eq!(
-            key_of(|c| c.target.material = "../etc/x".into()),
-            k("target.material")
-        );
-        assert_eq!(
-            key_of(|c| c.target.material = "".into()),
-            k("target.material")
-        );
-        assert_eq!(
-            key_of(|c| c.target.model = "Johnson-Cook".into()),
-            k("target.model")
-        );
+        assert_eq!(key_of(|c| c.target.material = "../etc/x".into()), k("target.material"));
+        assert_eq!(key_of(|c| c.target.material = "".into()), k("target.material"));
+        assert_eq!(key_of(|c| c.target.model = "Johnson-Cook".into()), k("target.model"));
         assert_eq!(key_of(|c| c.numerics.cfl = 1.0), None);
-        assert_eq!(
-            key_of(|c| c.numerics.penalty_factor = 0.99),
-            k("numerics.penalty_factor")
-        );
-        assert_eq!(
-            key_of(|c| c.steady.confidence = 1.0),
-            k("steady.confidence")
-        );
-        assert_eq!(
-            key_of(|c| c.steady.min_impacts = 1),
-            k("steady.min_impacts")
-        );
-        assert_eq!(
-            key_of(|c| c.target.fixed_layers = 0),
-            k("target.fixed_layers")
-        );
+        assert_eq!(key_of(|c| c.numerics.penalty_factor = 0.99), k("numerics.penalty_factor"));
+        assert_eq!(key_of(|c| c.steady.confidence = 1.0), k("steady.confidence"));
+        assert_eq!(key_of(|c| c.steady.min_impacts = 1), k("steady.min_impacts"));
+        assert_eq!(key_of(|c| c.target.fixed_layers = 0), k("target.fixed_layers"));
     }
 
     #[test]
     fn finest_box_must_exceed_the_erodent_reach() {
         // Default reach: 4e-5 + 0.5 * 1e-4 = 9e-5 m.
         assert_eq!(key_of(|c| c.target.fine_width = 9.0e-5), None);
-        assert_eq!(
-            key_of(|c| c.target.fine_width = 8.9e-5),
-            Some("target.fine_width".to_owned())
-        );
-        assert_eq!(
-            key_of(|c| c.erodent.diameter = 2.0e-4),
-            Some("target.fine_width".to_owned())
-        );
+        assert_eq!(key_of(|c| c.target.fine_width = 8.9e-5), Some("target.fine_width".to_owned()));
+        assert_eq!(key_of(|c| c.erodent.diameter = 2.0e-4), Some("target.fine_width".to_owned()));
         assert_eq!(
             key_of(|c| {
                 c.target.finest_spacing = 1.0e-5;
@@ -340,18 +248,12 @@ mod tests {
             }),
             None
         );
-        assert_eq!(
-            key_of(|c| c.target.fine_depth = 2.0e-5),
-            Some("target.fine_depth".to_owned())
-        );
+        assert_eq!(key_of(|c| c.target.fine_depth = 2.0e-5), Some("target.fine_depth".to_owned()));
     }
 
     #[test]
     fn fixed_and_damping_layers_leave_free_layers() {
-        assert_eq!(
-            key_of(|c| c.target.damping_layers = 5),
-            Some("target.damping_layers".to_owned())
-        );
+        assert_eq!(key_of(|c| c.target.damping_layers = 5), Some("target.damping_layers".to_owned()));
         assert_eq!(key_of(|c| c.target.damping_layers = 4), None);
         // One level: the layers come out of the finest box (5e-5 / 5.3e-6 -> 9 layers).
         assert_eq!(key_of(|c| c.target.levels = 1), None);

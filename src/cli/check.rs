@@ -40,10 +40,7 @@ pub fn report_lines(case: &ResolvedCase) -> Vec<String> {
     let t = &case.target;
     let e = &case.erodent;
     let n = &case.numerics;
-    let mut lines = vec![format!(
-        "model {} of material {} (materials/{}.toml)",
-        t.model, t.material, t.material
-    )];
+    let mut lines = vec![format!("model {} of material {} (materials/{}.toml)", t.model, t.material, t.material)];
 
     // Nested boxes: level l (spacing 2^l dx0) adds buffer_layers layers on the sides and below.
     let (mut width, mut depth) = (t.fine_width, t.fine_depth);
@@ -66,9 +63,7 @@ pub fn report_lines(case: &ResolvedCase) -> Vec<String> {
         ));
         inner_volume = volume;
     }
-    lines.push(format!(
-        "particles: ~{total:.0} (estimate; the lattice gives the exact count)"
-    ));
+    lines.push(format!("particles: ~{total:.0} (estimate; the lattice gives the exact count)"));
 
     let mass = case.erodent_mass();
     let angle = e.angle_deg.to_radians();
@@ -111,15 +106,8 @@ mod tests {
         assert!(lines[1].contains("~576 particles"), "{}", lines[1]);
         // Level 1 box 3.6e-4 x 3.6e-4 x 1.6e-4 m minus the level-0 box, over (2e-5)^3.
         let expected = ((3.6e-4f64 * 3.6e-4 * 1.6e-4 - 1.2e-4 * 1.2e-4 * 4.0e-5) / 8.0e-15).round();
-        assert!(
-            lines[2].contains(&format!("~{expected:.0} particles")),
-            "{} vs {expected}",
-            lines[2]
-        );
-        assert!(
-            total_of(&lines) < 15_000.0,
-            "quickstart too large: {lines:?}"
-        );
+        assert!(lines[2].contains(&format!("~{expected:.0} particles")), "{} vs {expected}", lines[2]);
+        assert!(total_of(&lines) < 15_000.0, "quickstart too large: {lines:?}");
     }
 
     fn total_of(lines: &[String]) -> f64 {
@@ -135,9 +123,6 @@ mod tests {
     fn erodent_mass_of_a_100_micron_sic_sphere() {
         // The study quotes about 1.62e-9 kg for 100 µm SiC (ρ ≈ 3100 kg/m³).
         let m = ResolvedCase::default().erodent_mass();
-        assert!(
-            (m - 1.623e-9).abs() < 0.005e-9,
-            "mass {m:.4e} kg, expected ~1.623e-9 kg"
-        );
+        assert!((m - 1.623e-9).abs() < 0.005e-9, "mass {m:.4e} kg, expected ~1.623e-9 kg");
     }
 }

@@ -8,6 +8,7 @@
 
 mod check;
 mod correlations;
+pub mod progress;
 pub mod run;
 mod sweep;
 
@@ -122,19 +123,13 @@ impl RunArgs {
             resolved.numerics.threads = threads;
         }
         case::validate(&resolved, &case_label)?;
-        Ok(RunSetup {
-            case: resolved,
-            case_label,
-            out_dir: self.out_dir(),
-            resume: self.resume,
-        })
+        Ok(RunSetup { case: resolved, case_label, out_dir: self.out_dir(), resume: self.resume })
     }
 }
 
 /// The file stem of a case path, `case` when it has none.
 fn case_stem(path: &Path) -> String {
-    path.file_stem()
-        .map_or_else(|| "case".to_owned(), |s| s.to_string_lossy().into_owned())
+    path.file_stem().map_or_else(|| "case".to_owned(), |s| s.to_string_lossy().into_owned())
 }
 
 /// `fvpm check CASE.toml [--geometry [--json]]`.
@@ -178,20 +173,10 @@ impl SweepArgs {
 #[command(allow_negative_numbers = true)]
 pub struct CorrelationsArgs {
     /// Impact speed, m/s.
-    #[arg(
-        long,
-        value_name = "M_PER_S",
-        conflicts_with = "run",
-        required_unless_present = "run"
-    )]
+    #[arg(long, value_name = "M_PER_S", conflicts_with = "run", required_unless_present = "run")]
     pub velocity: Option<f64>,
     /// Impact angle from the surface, degrees, (0, 90].
-    #[arg(
-        long,
-        value_name = "DEG",
-        conflicts_with = "run",
-        required_unless_present = "run"
-    )]
+    #[arg(long, value_name = "DEG", conflicts_with = "run", required_unless_present = "run")]
     pub angle_deg: Option<f64>,
     /// Erodent diameter, m [1.0e-4].
     #[arg(long, value_name = "M", conflicts_with = "run")]
@@ -231,7 +216,7 @@ where
 /// Runs the parsed command.
 pub fn dispatch(cli: &Cli) -> Result<(), FvpmError> {
     match &cli.command {
-        Command::Run(args) => run::run_command(args),
+        Command::Run(args) => run::run_command(args, cli.verbosity()),
         Command::Check(args) => check::check_command(args),
         Command::Sweep(args) => sweep::sweep_command(args),
         Command::Correlations(args) => correlations::correlations_command(args),
@@ -262,18 +247,9 @@ mod tests {
 
     #[test]
     fn run_flags_parse_and_override() {
-        let cli = parse(&[
-            "fvpm",
-            "-vv",
-            "run",
-            "cases/ti64-jc-45deg.toml",
-            "--impacts",
-            "5",
-            "--threads",
-            "2",
-            "--resume",
-        ])
-        .unwrap_or_else(|e| panic!("{e}"));
+        let cli =
+            parse(&["fvpm", "-vv", "run", "cases/ti64-jc-45deg.toml", "--impacts", "5", "--threads", "2", "--resume"])
+                .unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(cli.verbosity(), 2);
         match cli.command {
             Command::Run(a) => {
@@ -302,24 +278,9 @@ mod tests {
             assert!(parse(bad).is_err(), "{bad:?} accepted");
         }
         assert!(parse(&["fvpm", "check", "x.toml", "--geometry", "--json"]).is_ok());
-        assert!(parse(&[
-            "fvpm",
-            "correlations",
-            "--velocity",
-            "55",
-            "--angle-deg",
-            "30"
-        ])
-        .is_ok());
+        assert!(parse(&["fvpm", "correlations", "--velocity", "55", "--angle-deg", "30"]).is_ok());
         // A negative value reaches validation (exit 2 with the flag named), not clap's parser.
-        let cli = parse(&[
-            "fvpm",
-            "correlations",
-            "--velocity",
-            "-3",
-            "--angle-deg",
-            "30",
-        ]);
+        let cli = parse(&["fvpm", "correlations", "--velocity", "-3", "--angle-deg", "30"]);
         match cli.map(|c| dispatch(&c)) {
             Ok(Err(crate::error::FvpmError::Input(e))) => assert_eq!(e.key, "--velocity", "{e}"),
             other => panic!("{other:?}"),
@@ -329,10 +290,7 @@ mod tests {
     #[test]
     fn help_and_version_exit_zero_and_usage_errors_two() {
         assert_eq!(main_with_args(["fvpm", "--version"]), ExitCode::SUCCESS);
-        assert_eq!(
-            main_with_args(["fvpm", "check", "--help"]),
-            ExitCode::SUCCESS
-        );
+        assert_eq!(main_with_args(["fvpm", "check", "--help"]), ExitCode::SUCCESS);
         assert_eq!(main_with_args(["fvpm", "check"]), ExitCode::from(2));
     }
 }

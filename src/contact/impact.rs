@@ -37,7 +37,16 @@ impl ImpactRecorder {
     /// Adds one step: total force on the sphere `f`, its normal/friction parts, the sphere's
     /// lowest point `z_low`, the largest overlap, the step `dt` and time `t` (end of step).
     #[allow(clippy::too_many_arguments)]
-    pub fn record(&mut self, t: f64, dt: f64, force_on_sphere: &Vec3, friction_on_sphere: &Vec3, z_low: f64, overlap: f64, in_contact: bool) {
+    pub fn record(
+        &mut self,
+        t: f64,
+        dt: f64,
+        force_on_sphere: &Vec3,
+        friction_on_sphere: &Vec3,
+        z_low: f64,
+        overlap: f64,
+        in_contact: bool,
+    ) {
         if in_contact {
             if self.contact_start.is_none() {
                 self.contact_start = Some(t - dt);

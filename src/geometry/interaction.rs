@@ -126,7 +126,13 @@ fn pole_candidates() -> [Vec3; 24] {
 /// Orthonormal e₁, e₂ with e₁ × e₂ = a.
 #[inline]
 fn basis(a: &Vec3) -> (Vec3, Vec3) {
-    let helper = if a.x.abs() < 0.6 { Vec3::x() } else if a.y.abs() < 0.6 { Vec3::y() } else { Vec3::z() };
+    let helper = if a.x.abs() < 0.6 {
+        Vec3::x()
+    } else if a.y.abs() < 0.6 {
+        Vec3::y()
+    } else {
+        Vec3::z()
+    };
     let e1 = (helper - a * a.dot(&helper)).normalize();
     let e2 = a.cross(&e1);
     (e1, e2)
@@ -243,12 +249,14 @@ pub fn process_sphere(
             if s2 <= 1e-28 {
                 continue; // parallel planes: nested or disjoint circles, no crossing
             }
-            let inv = 1.0 / (1.0 - cosang * cosang);
+            // 1 − c² computed as |a_k × a_l|²: for nearly collinear neighbours (lattice rows)
+            // the difference form rounds to 0 while the cross product does not.
+            let inv = 1.0 / s2;
             let alpha = (ck.t - cosang * cl.t) * inv;
             let beta = (cl.t - cosang * ck.t) * inv;
             let q = ck.axis * alpha + cl.axis * beta;
             let gamma2 = (h2 - q.norm_squared()) / s2;
-            if gamma2 * s2 <= tol.tangency * h2 {
+            if !(gamma2 * s2 > tol.tangency * h2) {
                 continue; // disjoint or tangent
             }
             let g = gamma2.sqrt();

@@ -50,14 +50,7 @@ impl Geometry {
     /// Evaluates the spheres `i` with `mask[i]` (all when `mask` is `None`). `weights` are the
     /// kernel weights wᵢ (1 for every live particle; a fading particle has 0 < w < 1).
     /// When the neighbour lists changed since the last call, every sphere must be evaluated.
-    pub fn compute(
-        &mut self,
-        x: &[Vec3],
-        h: &[f64],
-        w: &[f64],
-        nb: &NeighbourCsr,
-        mask: Option<&[bool]>,
-    ) {
+    pub fn compute(&mut self, x: &[Vec3], h: &[f64], w: &[f64], nb: &NeighbourCsr, mask: Option<&[bool]>) {
         let n = x.len();
         let m = nb.index.len();
         self.gamma_on.resize(m, Vec3::zeros());
@@ -131,7 +124,9 @@ impl Geometry {
     /// independent check of `Σ V_i = |Ω|`.
     pub fn union_volume(&self, x: &[Vec3], h: &[f64]) -> f64 {
         let c = x.first().copied().unwrap_or_else(Vec3::zeros);
-        crate::par::chunked_sum(x.len(), |j| (h[j] * self.boundary_area[j] + (x[j] - c).dot(&self.boundary_vector[j])) / 3.0)
+        crate::par::chunked_sum(x.len(), |j| {
+            (h[j] * self.boundary_area[j] + (x[j] - c).dot(&self.boundary_vector[j])) / 3.0
+        })
     }
 
     /// Closure residual of particle `i`, `‖Σⱼ βᵢⱼ + βᵇᵢ‖ / Σⱼ ‖βᵢⱼ‖` (dimensionless).

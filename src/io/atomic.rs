@@ -17,10 +17,7 @@ use std::path::{Path, PathBuf};
 
 /// The temporary sibling `<path>.tmp-<pid>` used for `path` by this process.
 pub fn temp_path(path: &Path) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
     name.push(format!(".tmp-{}", std::process::id()));
     path.with_file_name(name)
 }
@@ -38,8 +35,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
             .truncate(true)
             .open(tmp)
             .map_err(|e| IoError::new(tmp, format!("cannot create temporary file: {e}")))?;
-        f.write_all(bytes)
-            .map_err(|e| IoError::new(tmp, format!("write failed: {e}")))
+        f.write_all(bytes).map_err(|e| IoError::new(tmp, format!("write failed: {e}")))
     })
 }
 
@@ -60,12 +56,8 @@ where
     let result = (|| {
         writer(&tmp).map_err(|e| IoError::new(path, e))?;
         sync_file(&tmp)?;
-        fs::rename(&tmp, path).map_err(|e| {
-            IoError::new(
-                path,
-                format!("cannot rename {} onto it: {e}", tmp.display()),
-            )
-        })?;
+        fs::rename(&tmp, path)
+            .map_err(|e| IoError::new(path, format!("cannot rename {} onto it: {e}", tmp.display())))?;
         sync_parent(path)
     })();
     if result.is_err() && tmp.exists() {
@@ -83,8 +75,7 @@ pub fn remove_stale_temps(path: &Path) -> Result<usize, IoError> {
     };
     let prefix = format!("{name}.tmp-");
     let dir = parent_dir(path);
-    let entries =
-        fs::read_dir(&dir).map_err(|e| IoError::new(&dir, format!("cannot list folder: {e}")))?;
+    let entries = fs::read_dir(&dir).map_err(|e| IoError::new(&dir, format!("cannot list folder: {e}")))?;
     let mut removed = 0;
     for entry in entries.flatten() {
         let entry_name = entry.file_name();
@@ -110,17 +101,14 @@ fn parent_dir(path: &Path) -> PathBuf {
 }
 
 fn sync_file(path: &Path) -> Result<(), IoError> {
-    let f = File::open(path)
-        .map_err(|e| IoError::new(path, format!("writer left no file to commit: {e}")))?;
-    f.sync_all()
-        .map_err(|e| IoError::new(path, format!("fsync failed: {e}")))
+    let f = File::open(path).map_err(|e| IoError::new(path, format!("writer left no file to commit: {e}")))?;
+    f.sync_all().map_err(|e| IoError::new(path, format!("fsync failed: {e}")))
 }
 
 fn sync_parent(path: &Path) -> Result<(), IoError> {
     let dir = parent_dir(path);
     let d = File::open(&dir).map_err(|e| IoError::new(&dir, format!("cannot open folder: {e}")))?;
-    d.sync_all()
-        .map_err(|e| IoError::new(&dir, format!("fsync of folder failed: {e}")))
+    d.sync_all().map_err(|e| IoError::new(&dir, format!("fsync of folder failed: {e}")))
 }
 
 #[cfg(test)]
@@ -136,11 +124,7 @@ mod tests {
 
     fn listing(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> = fs::read_dir(dir)
-            .map(|r| {
-                r.flatten()
-                    .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .collect()
-            })
+            .map(|r| r.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect())
             .unwrap_or_default();
         v.sort();
         v
@@ -168,14 +152,8 @@ mod tests {
         })
         .err()
         .unwrap_or_else(|| panic!("a failing writer must give an error"));
-        assert!(
-            err.to_string().contains("checkpoint.h5"),
-            "error names the file: {err}"
-        );
-        assert!(
-            err.to_string().contains("simulated failure"),
-            "error keeps the reason: {err}"
-        );
+        assert!(err.to_string().contains("checkpoint.h5"), "error names the file: {err}");
+        assert!(err.to_string().contains("simulated failure"), "error keeps the reason: {err}");
         assert_eq!(fs::read(&p).ok().as_deref(), Some(&b"old content"[..]));
         assert_eq!(listing(&d), vec!["checkpoint.h5".to_string()]);
         let _ = fs::remove_dir_all(&d);
@@ -196,9 +174,7 @@ mod tests {
     fn missing_folder_is_an_error_naming_the_path() {
         let d = scratch("nofolder");
         let p = d.join("no/such/folder/x.json");
-        let err = write_atomic(&p, b"x")
-            .err()
-            .unwrap_or_else(|| panic!("must fail"));
+        let err = write_atomic(&p, b"x").err().unwrap_or_else(|| panic!("must fail"));
         assert!(err.to_string().contains("no/such/folder"), "{err}");
         let _ = fs::remove_dir_all(&d);
     }
@@ -207,20 +183,12 @@ mod tests {
     fn stale_temps_are_removed_and_others_kept() {
         let d = scratch("stale");
         let p = d.join("checkpoint.h5");
-        for n in [
-            "checkpoint.h5",
-            "checkpoint.h5.tmp-123",
-            "checkpoint.h5.tmp-9",
-            "checkpoint.h5.tmp-x",
-            "other.tmp-1",
-        ] {
+        for n in ["checkpoint.h5", "checkpoint.h5.tmp-123", "checkpoint.h5.tmp-9", "checkpoint.h5.tmp-x", "other.tmp-1"]
+        {
             fs::write(d.join(n), b"x").unwrap_or_else(|e| panic!("{e}"));
         }
         assert_eq!(remove_stale_temps(&p).ok(), Some(2));
-        assert_eq!(
-            listing(&d),
-            vec!["checkpoint.h5", "checkpoint.h5.tmp-x", "other.tmp-1"]
-        );
+        assert_eq!(listing(&d), vec!["checkpoint.h5", "checkpoint.h5.tmp-x", "other.tmp-1"]);
         let _ = fs::remove_dir_all(&d);
     }
 }

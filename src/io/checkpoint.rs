@@ -116,20 +116,13 @@ impl From<CheckpointError> for crate::error::FvpmError {
     fn from(e: CheckpointError) -> Self {
         let path = e.path().to_string();
         let full = e.to_string();
-        let reason = full
-            .strip_prefix(&format!("{path}: "))
-            .unwrap_or(&full)
-            .to_string();
+        let reason = full.strip_prefix(&format!("{path}: ")).unwrap_or(&full).to_string();
         crate::error::FvpmError::Io { path, reason }
     }
 }
 
 /// Writes `particles` and the caller's `state_json` to `path` atomically (module docs).
-pub fn write_checkpoint(
-    path: &Path,
-    particles: &Particles,
-    state_json: &str,
-) -> Result<(), CheckpointError> {
+pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) -> Result<(), CheckpointError> {
     let shown = path.display().to_string();
     let n = particles.len();
     let lens = [
@@ -159,15 +152,9 @@ pub fn write_checkpoint(
     })?;
     write_atomic_with(path, |tmp| -> Result<(), hdf5::Error> {
         let f = File::create(tmp)?;
-        let fmt: VarLenUnicode = CHECKPOINT_FORMAT
-            .parse()
-            .map_err(|e| hdf5::Error::from(format!("{e}").as_str()))?;
-        f.new_attr::<VarLenUnicode>()
-            .create("format")?
-            .write_scalar(&fmt)?;
-        f.new_attr::<i64>()
-            .create("version")?
-            .write_scalar(&CHECKPOINT_VERSION)?;
+        let fmt: VarLenUnicode = CHECKPOINT_FORMAT.parse().map_err(|e| hdf5::Error::from(format!("{e}").as_str()))?;
+        f.new_attr::<VarLenUnicode>().create("format")?.write_scalar(&fmt)?;
+        f.new_attr::<i64>().create("version")?.write_scalar(&CHECKPOINT_VERSION)?;
         let g = f.create_group("particles")?;
         write_1d(&g, "id", &particles.id)?;
         write_1d(&g, "level", &particles.level)?;
@@ -184,68 +171,39 @@ pub fn write_checkpoint(
         let h: Vec<[f64; 5]> = particles
             .plastic
             .iter()
-            .map(|p| {
-                [
-                    p.eqps,
-                    p.eqps_rate,
-                    p.damage,
-                    p.plastic_work,
-                    p.peak_von_mises,
-                ]
-            })
+            .map(|p| [p.eqps, p.eqps_rate, p.damage, p.plastic_work, p.peak_von_mises])
             .collect();
         write_2d(&g, "plastic", &h)?;
         let fixed: Vec<u8> = particles.fixed.iter().map(|b| u8::from(*b)).collect();
         write_1d(&g, "fixed", &fixed)?;
         write_1d(&g, "damping", &particles.damping)?;
-        f.new_dataset::<VarLenUnicode>()
-            .create("state_json")?
-            .write_scalar(&state)?;
+        f.new_dataset::<VarLenUnicode>().create("state_json")?.write_scalar(&state)?;
         f.close()
     })
-    .map_err(|e| CheckpointError::Write {
-        path: shown,
-        reason: e.reason,
-    })
+    .map_err(|e| CheckpointError::Write { path: shown, reason: e.reason })
 }
 
 /// Reads a checkpoint written by [`write_checkpoint`]: the particles and the state JSON.
 pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointError> {
     let shown = path.display().to_string();
-    let f = File::open(path).map_err(|e| CheckpointError::Open {
+    let f = File::open(path).map_err(|e| CheckpointError::Open { path: shown.clone(), reason: e.to_string() })?;
+    let fmt = f.attr("format").and_then(|a| a.read_scalar::<VarLenUnicode>()).map_err(|e| CheckpointError::Format {
         path: shown.clone(),
-        reason: e.to_string(),
+        reason: format!("no readable `format` attribute ({e})"),
     })?;
-    let fmt = f
-        .attr("format")
-        .and_then(|a| a.read_scalar::<VarLenUnicode>())
-        .map_err(|e| CheckpointError::Format {
-            path: shown.clone(),
-            reason: format!("no readable `format` attribute ({e})"),
-        })?;
     if fmt.as_str() != CHECKPOINT_FORMAT {
         return Err(CheckpointError::Format {
             path: shown,
-            reason: format!(
-                "format attribute is {:?}, expected {CHECKPOINT_FORMAT:?}",
-                fmt.as_str()
-            ),
+            reason: format!("format attribute is {:?}, expected {CHECKPOINT_FORMAT:?}", fmt.as_str()),
         });
     }
-    let version = f
-        .attr("version")
-        .and_then(|a| a.read_scalar::<i64>())
-        .map_err(|_| CheckpointError::Version {
-            path: shown.clone(),
-            found: "missing".into(),
-            expected: CHECKPOINT_VERSION,
-        })?;
+    let version = f.attr("version").and_then(|a| a.read_scalar::<i64>()).map_err(|_| CheckpointError::Version {
+        path: shown.clone(),
+        found: "missing".into(),
+        expected: CHECKPOINT_VERSION,
+    })?;
     if version != CHECKPOINT_VERSION {
-        return Err(CheckpointError::Version {
-            path: shown,
-            found: version.to_string(),
-            expected: CHECKPOINT_VERSION,
-        });
+        return Err(CheckpointError::Version { path: shown, found: version.to_string(), expected: CHECKPOINT_VERSION });
     }
     let r = Reader { path: &shown };
     let g = f.group("particles").map_err(|e| CheckpointError::Dataset {
@@ -258,26 +216,15 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
     let ps = Particles {
         id: r.column(&g, "id", n)?,
         level: r.column(&g, "level", n)?,
-        position: position
-            .iter()
-            .map(|v| Vec3::new(v[0], v[1], v[2]))
-            .collect(),
-        velocity: r
-            .rows::<3>(&g, "velocity", Some(n))?
-            .iter()
-            .map(|v| Vec3::new(v[0], v[1], v[2]))
-            .collect(),
+        position: position.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        velocity: r.rows::<3>(&g, "velocity", Some(n))?.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
         spacing: r.column(&g, "spacing", n)?,
         support_radius: r.column(&g, "support_radius", n)?,
         volume: r.column(&g, "volume", n)?,
         mass: r.column(&g, "mass", n)?,
         density: r.column(&g, "density", n)?,
         pressure: r.column(&g, "pressure", n)?,
-        stress_dev: r
-            .rows::<6>(&g, "stress_dev", Some(n))?
-            .into_iter()
-            .map(SymTensor3)
-            .collect(),
+        stress_dev: r.rows::<6>(&g, "stress_dev", Some(n))?.into_iter().map(SymTensor3).collect(),
         plastic: r
             .rows::<5>(&g, "plastic", Some(n))?
             .into_iter()
@@ -289,21 +236,12 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
                 peak_von_mises: h[4],
             })
             .collect(),
-        fixed: r
-            .column::<u8>(&g, "fixed", n)?
-            .into_iter()
-            .map(|b| b != 0)
-            .collect(),
+        fixed: r.column::<u8>(&g, "fixed", n)?.into_iter().map(|b| b != 0).collect(),
         damping: r.column(&g, "damping", n)?,
     };
-    let state = f
-        .dataset("state_json")
-        .and_then(|d| d.read_scalar::<VarLenUnicode>())
-        .map_err(|e| CheckpointError::Dataset {
-            path: shown.clone(),
-            name: "state_json".into(),
-            reason: e.to_string(),
-        })?;
+    let state = f.dataset("state_json").and_then(|d| d.read_scalar::<VarLenUnicode>()).map_err(|e| {
+        CheckpointError::Dataset { path: shown.clone(), name: "state_json".into(), reason: e.to_string() }
+    })?;
     Ok((ps, state.as_str().to_string()))
 }
 
@@ -312,22 +250,12 @@ fn vec3_rows(v: &[Vec3]) -> Vec<[f64; 3]> {
 }
 
 fn write_1d<T: H5Type>(g: &Group, name: &str, data: &[T]) -> Result<(), hdf5::Error> {
-    g.new_dataset::<T>()
-        .shape(data.len())
-        .create(name)?
-        .write_raw(data)
+    g.new_dataset::<T>().shape(data.len()).create(name)?.write_raw(data)
 }
 
-fn write_2d<T: H5Type + Copy, const N: usize>(
-    g: &Group,
-    name: &str,
-    data: &[[T; N]],
-) -> Result<(), hdf5::Error> {
+fn write_2d<T: H5Type + Copy, const N: usize>(g: &Group, name: &str, data: &[[T; N]]) -> Result<(), hdf5::Error> {
     let flat: Vec<T> = data.iter().flatten().copied().collect();
-    g.new_dataset::<T>()
-        .shape((data.len(), N))
-        .create(name)?
-        .write_raw(&flat[..])
+    g.new_dataset::<T>().shape((data.len(), N)).create(name)?.write_raw(&flat[..])
 }
 
 struct Reader<'a> {
@@ -344,12 +272,7 @@ impl Reader<'_> {
     }
 
     fn shape_err(&self, name: &str, found: Vec<usize>, expected: Vec<usize>) -> CheckpointError {
-        CheckpointError::Shape {
-            path: self.path.to_string(),
-            name: format!("particles/{name}"),
-            found,
-            expected,
-        }
+        CheckpointError::Shape { path: self.path.to_string(), name: format!("particles/{name}"), found, expected }
     }
 
     fn read_err(&self, name: &str, e: hdf5::Error) -> CheckpointError {
@@ -360,12 +283,7 @@ impl Reader<'_> {
         }
     }
 
-    fn column<T: H5Type>(
-        &self,
-        g: &Group,
-        name: &str,
-        n: usize,
-    ) -> Result<Vec<T>, CheckpointError> {
+    fn column<T: H5Type>(&self, g: &Group, name: &str, n: usize) -> Result<Vec<T>, CheckpointError> {
         let ds = self.open(g, name)?;
         let shape = ds.shape();
         if shape != [n] {
@@ -378,12 +296,7 @@ impl Reader<'_> {
         Ok(v)
     }
 
-    fn rows<const N: usize>(
-        &self,
-        g: &Group,
-        name: &str,
-        n: Option<usize>,
-    ) -> Result<Vec<[f64; N]>, CheckpointError> {
+    fn rows<const N: usize>(&self, g: &Group, name: &str, n: Option<usize>) -> Result<Vec<[f64; N]>, CheckpointError> {
         let ds = self.open(g, name)?;
         let shape = ds.shape();
         let rows = n.unwrap_or_else(|| shape.first().copied().unwrap_or(0));
@@ -424,11 +337,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut p = Particles::default();
         for i in 0..n {
-            let x = Vec3::new(
-                rng.random(),
-                rng.random::<f64>() * 1e-300,
-                -rng.random::<f64>(),
-            );
+            let x = Vec3::new(rng.random(), rng.random::<f64>() * 1e-300, -rng.random::<f64>());
             p.push(u64::MAX - i as u64, (i % 4) as u8, x, 1e-5, 1.3e-5);
             p.velocity[i] = Vec3::new(rng.random(), -0.0, 5e-324);
             p.volume[i] = rng.random();
@@ -455,31 +364,14 @@ mod tests {
         for v in p.position.iter().chain(&p.velocity) {
             b.extend(v.iter().map(|c| c.to_bits()));
         }
-        for f in [
-            &p.spacing,
-            &p.support_radius,
-            &p.volume,
-            &p.mass,
-            &p.density,
-            &p.pressure,
-            &p.damping,
-        ] {
+        for f in [&p.spacing, &p.support_radius, &p.volume, &p.mass, &p.density, &p.pressure, &p.damping] {
             b.extend(f.iter().map(|c| c.to_bits()));
         }
         for s in &p.stress_dev {
             b.extend(s.0.iter().map(|c| c.to_bits()));
         }
         for h in &p.plastic {
-            b.extend(
-                [
-                    h.eqps,
-                    h.eqps_rate,
-                    h.damage,
-                    h.plastic_work,
-                    h.peak_von_mises,
-                ]
-                .map(f64::to_bits),
-            );
+            b.extend([h.eqps, h.eqps_rate, h.damage, h.plastic_work, h.peak_von_mises].map(f64::to_bits));
         }
         b.extend(p.fixed.iter().map(|f| u64::from(*f)));
         b
@@ -524,17 +416,8 @@ mod tests {
         for keep in [bytes.len() / 2, 100, 0] {
             std::fs::write(&path, &bytes[..keep]).unwrap();
             let e = read_checkpoint(&path).expect_err("truncated must fail");
-            assert!(
-                e.to_string().starts_with(&format!("{}: ", path.display())),
-                "{e}"
-            );
-            assert!(
-                matches!(
-                    e,
-                    CheckpointError::Open { .. } | CheckpointError::Dataset { .. }
-                ),
-                "{keep}: {e}"
-            );
+            assert!(e.to_string().starts_with(&format!("{}: ", path.display())), "{e}");
+            assert!(matches!(e, CheckpointError::Open { .. } | CheckpointError::Dataset { .. }), "{keep}: {e}");
         }
         let _ = std::fs::remove_dir_all(&d);
     }
@@ -567,16 +450,8 @@ mod tests {
         {
             let f = File::open_rw(&path).unwrap();
             let fmt: VarLenUnicode = CHECKPOINT_FORMAT.parse().unwrap();
-            f.new_attr::<VarLenUnicode>()
-                .create("format")
-                .unwrap()
-                .write_scalar(&fmt)
-                .unwrap();
-            f.new_attr::<i64>()
-                .create("version")
-                .unwrap()
-                .write_scalar(&2i64)
-                .unwrap();
+            f.new_attr::<VarLenUnicode>().create("format").unwrap().write_scalar(&fmt).unwrap();
+            f.new_attr::<i64>().create("version").unwrap().write_scalar(&2i64).unwrap();
         }
         let e = read_checkpoint(&path).expect_err("must fail");
         assert!(matches!(e, CheckpointError::Version { .. }), "{e}");
@@ -595,20 +470,14 @@ mod tests {
             g.unlink("mass").unwrap();
         }
         let e = read_checkpoint(&path).expect_err("must fail");
-        assert!(
-            matches!(&e, CheckpointError::Dataset { name, .. } if name == "particles/mass"),
-            "{e}"
-        );
+        assert!(matches!(&e, CheckpointError::Dataset { name, .. } if name == "particles/mass"), "{e}");
         {
             let f = File::open_rw(&path).unwrap();
             let g = f.group("particles").unwrap();
             write_1d(&g, "mass", &[1.0f64; 9]).unwrap();
         }
         let e = read_checkpoint(&path).expect_err("must fail");
-        assert!(
-            matches!(&e, CheckpointError::Shape { name, .. } if name == "particles/mass"),
-            "{e}"
-        );
+        assert!(matches!(&e, CheckpointError::Shape { name, .. } if name == "particles/mass"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 

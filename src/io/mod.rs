@@ -24,18 +24,12 @@ pub struct IoError {
 impl IoError {
     /// Builds an error for `path` with a reason.
     pub fn new(path: &Path, reason: impl std::fmt::Display) -> Self {
-        IoError {
-            path: path.display().to_string(),
-            reason: reason.to_string(),
-        }
+        IoError { path: path.display().to_string(), reason: reason.to_string() }
     }
 }
 
 impl From<IoError> for crate::error::FvpmError {
     fn from(e: IoError) -> Self {
-        crate::error::FvpmError::Io {
-            path: e.path,
-            reason: e.reason,
-        }
+        crate::error::FvpmError::Io { path: e.path, reason: e.reason }
     }
 }

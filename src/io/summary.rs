@@ -160,12 +160,7 @@ pub fn impacts_csv_header() -> Vec<String> {
     vec3(&mut h, "point_m");
     vec3(&mut h, "v_in_m_per_s");
     vec3(&mut h, "v_out_m_per_s");
-    for n in [
-        "contact_time_s",
-        "max_normal_force_N",
-        "max_penetration_m",
-        "eroded_mass_kg",
-    ] {
+    for n in ["contact_time_s", "max_normal_force_N", "max_penetration_m", "eroded_mass_kg"] {
         h.push(n.to_string());
     }
     vec3(&mut h, "spin_out_rad_per_s");
@@ -205,22 +200,15 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         for v in [&r.point_m, &r.v_in_m_per_s, &r.v_out_m_per_s] {
             fields.extend(v.iter().map(|c| format_f64(*c)));
         }
-        for v in [
-            r.contact_time_s,
-            r.max_normal_force_n,
-            r.max_penetration_m,
-            r.eroded_mass_kg,
-        ] {
+        for v in [r.contact_time_s, r.max_normal_force_n, r.max_penetration_m, r.eroded_mass_kg] {
             fields.push(format_f64(v));
         }
         fields.extend(r.spin_out_rad_per_s.iter().map(|c| format_f64(*c)));
         fields.push(format_f64(r.restitution));
         fields.push(r.failed_particles.to_string());
-        for o in [
-            r.mean_plastic_work_density_at_failure_j_per_m3,
-            r.mean_ultimate_stress_pa,
-            r.mean_failure_plastic_strain,
-        ] {
+        for o in
+            [r.mean_plastic_work_density_at_failure_j_per_m3, r.mean_ultimate_stress_pa, r.mean_failure_plastic_strain]
+        {
             fields.push(o.map(format_f64).unwrap_or_default());
         }
         fields.push(format_f64(r.cumulative_erodent_mass_kg));
@@ -232,10 +220,7 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
 
 /// Writes `dir/impacts.csv` atomically (see the module docs for the format).
 pub fn write_impacts_csv(dir: &Path, impacts: &[ImpactRecord]) -> Result<(), IoError> {
-    write_atomic(
-        &dir.join(IMPACTS_FILE),
-        impacts_csv_text(impacts).as_bytes(),
-    )
+    write_atomic(&dir.join(IMPACTS_FILE), impacts_csv_text(impacts).as_bytes())
 }
 
 /// Reads `dir/impacts.csv` back into records (inverse of [`write_impacts_csv`]).
@@ -243,9 +228,7 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
     let path = dir.join(IMPACTS_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| IoError::new(&path, e))?;
     let mut lines = text.lines();
-    let header = lines
-        .next()
-        .ok_or_else(|| IoError::new(&path, "empty file, no header"))?;
+    let header = lines.next().ok_or_else(|| IoError::new(&path, "empty file, no header"))?;
     let expected = impacts_csv_header().join(",");
     if header != expected {
         return Err(IoError::new(&path, format!("unexpected header {header:?}")));
@@ -256,20 +239,13 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
         let row = k + 2;
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != n_cols {
-            return Err(IoError::new(
-                &path,
-                format!("line {row}: {} fields, expected {n_cols}", f.len()),
-            ));
+            return Err(IoError::new(&path, format!("line {row}: {} fields, expected {n_cols}", f.len())));
         }
         let num = |i: usize| -> Result<f64, IoError> {
-            f[i].parse::<f64>().map_err(|e| {
-                IoError::new(&path, format!("line {row}, column {i}: {:?}: {e}", f[i]))
-            })
+            f[i].parse::<f64>().map_err(|e| IoError::new(&path, format!("line {row}, column {i}: {:?}: {e}", f[i])))
         };
         let int = |i: usize| -> Result<usize, IoError> {
-            f[i].parse::<usize>().map_err(|e| {
-                IoError::new(&path, format!("line {row}, column {i}: {:?}: {e}", f[i]))
-            })
+            f[i].parse::<usize>().map_err(|e| IoError::new(&path, format!("line {row}, column {i}: {:?}: {e}", f[i])))
         };
         let opt = |i: usize| -> Result<Option<f64>, IoError> {
             if f[i].is_empty() {
@@ -278,8 +254,7 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
                 num(i).map(Some)
             }
         };
-        let v3 =
-            |i: usize| -> Result<[f64; 3], IoError> { Ok([num(i)?, num(i + 1)?, num(i + 2)?]) };
+        let v3 = |i: usize| -> Result<[f64; 3], IoError> { Ok([num(i)?, num(i + 1)?, num(i + 2)?]) };
         out.push(ImpactRecord {
             index: int(0)?,
             point_m: v3(1)?,
@@ -428,14 +403,8 @@ mod tests {
             assert!(imp.get(key).is_some(), "impact entry lacks {key}");
         }
         assert_eq!(imp["point_m"].as_array().map(|a| a.len()), Some(3));
-        assert!(
-            imp["mean_ultimate_stress_Pa"].is_null(),
-            "no failure in impact 0 must be null"
-        );
-        for (st, txt) in [
-            (RunStatus::Completed, "completed"),
-            (RunStatus::Failed, "failed"),
-        ] {
+        assert!(imp["mean_ultimate_stress_Pa"].is_null(), "no failure in impact 0 must be null");
+        for (st, txt) in [(RunStatus::Completed, "completed"), (RunStatus::Failed, "failed")] {
             assert_eq!(serde_json::to_value(st).unwrap(), txt);
         }
     }
@@ -454,36 +423,17 @@ mod tests {
         for (a, b) in from_csv.iter().zip(&impacts) {
             assert_eq!(a, b, "CSV row {} differs from what was written", a.index);
             assert_eq!(a.point_m[2].to_bits(), b.point_m[2].to_bits());
-            assert_eq!(
-                a.cumulative_eroded_mass_kg.to_bits(),
-                b.cumulative_eroded_mass_kg.to_bits()
-            );
+            assert_eq!(a.cumulative_eroded_mass_kg.to_bits(), b.cumulative_eroded_mass_kg.to_bits());
         }
         // ...and summary.json holds the shortest round-trip text of those same values: every
         // JSON number token of an impact parses (exactly) to the CSV's value.
-        let expected =
-            serde_json::to_string_pretty(&sample_summary(from_csv.clone())).unwrap() + "\n";
-        assert_eq!(
-            json_text, expected,
-            "summary.json is the serialisation of the CSV values"
-        );
+        let expected = serde_json::to_string_pretty(&sample_summary(from_csv.clone())).unwrap() + "\n";
+        assert_eq!(json_text, expected, "summary.json is the serialisation of the CSV values");
         for r in &from_csv {
-            for v in [
-                r.contact_time_s,
-                r.cumulative_eroded_mass_kg,
-                r.point_m[2],
-                r.spin_out_rad_per_s[2],
-            ] {
+            for v in [r.contact_time_s, r.cumulative_eroded_mass_kg, r.point_m[2], r.spin_out_rad_per_s[2]] {
                 let token = serde_json::to_string(&v).unwrap();
-                assert!(
-                    json_text.contains(&token),
-                    "{token} missing from summary.json"
-                );
-                assert_eq!(
-                    token.parse::<f64>().unwrap().to_bits(),
-                    v.to_bits(),
-                    "{token}"
-                );
+                assert!(json_text.contains(&token), "{token} missing from summary.json");
+                assert_eq!(token.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{token}");
             }
         }
         // serde_json's default float parser (no `float_roundtrip` feature) may be off by one
@@ -494,25 +444,12 @@ mod tests {
             let ulps = (a.point_m[2].to_bits() as i64 - b.point_m[2].to_bits() as i64).abs();
             assert!(ulps <= 1, "impact {}: {ulps} ulp", a.index);
             assert_eq!(a.index, b.index);
-            assert_eq!(
-                a.mean_ultimate_stress_pa.is_some(),
-                b.mean_ultimate_stress_pa.is_some()
-            );
+            assert_eq!(a.mean_ultimate_stress_pa.is_some(), b.mean_ultimate_stress_pa.is_some());
         }
-        assert_eq!(
-            (from_json.status, from_json.steady_from_impact),
-            (s.status, s.steady_from_impact)
-        );
-        let names: Vec<String> = std::fs::read_dir(&d)
-            .unwrap()
-            .flatten()
-            .map(|e| e.file_name().to_string_lossy().into())
-            .collect();
-        assert_eq!(
-            names.len(),
-            2,
-            "only the two files, no temporaries: {names:?}"
-        );
+        assert_eq!((from_json.status, from_json.steady_from_impact), (s.status, s.steady_from_impact));
+        let names: Vec<String> =
+            std::fs::read_dir(&d).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into()).collect();
+        assert_eq!(names.len(), 2, "only the two files, no temporaries: {names:?}");
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -522,10 +459,7 @@ mod tests {
         assert_eq!(h[0], "index");
         assert_eq!(&h[1..4], ["point_m_x", "point_m_y", "point_m_z"]);
         assert!(h.contains(&"max_normal_force_N".to_string()));
-        assert_eq!(
-            h.last().map(String::as_str),
-            Some("cumulative_eroded_mass_kg")
-        );
+        assert_eq!(h.last().map(String::as_str), Some("cumulative_eroded_mass_kg"));
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {
@@ -535,22 +469,14 @@ mod tests {
                 assert!(h.contains(k), "column {k} missing");
             }
         }
-        assert_eq!(
-            v.as_object().unwrap().len() + 2 * 4,
-            h.len(),
-            "no extra columns"
-        );
+        assert_eq!(v.as_object().unwrap().len() + 2 * 4, h.len(), "no extra columns");
     }
 
     #[test]
     fn float_format_round_trips_and_marks_non_finite() {
         for v in [0.1 + 0.2, 1e-300, -2.5e300, 5e-324, 0.0, -0.0, 1.0 / 3.0] {
             let s = format_f64(v);
-            assert_eq!(
-                s.parse::<f64>().ok().map(f64::to_bits),
-                Some(v.to_bits()),
-                "{v} -> {s}"
-            );
+            assert_eq!(s.parse::<f64>().ok().map(f64::to_bits), Some(v.to_bits()), "{v} -> {s}");
         }
         assert_eq!(format_f64(f64::NAN), "NaN");
         assert_eq!(format_f64(f64::NEG_INFINITY), "-inf");
@@ -563,10 +489,7 @@ mod tests {
         text.push_str("1,2,3\n");
         std::fs::write(d.join(IMPACTS_FILE), text).unwrap();
         let e = read_impacts_csv(&d).expect_err("must fail");
-        assert!(
-            e.to_string().contains("impacts.csv") && e.to_string().contains("line 4"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("impacts.csv") && e.to_string().contains("line 4"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 }

@@ -154,22 +154,14 @@ impl VtkHdfWriter {
         new_1d::<i64>(&root, "NumberOfPoints", STEP_CHUNK, path)?;
         new_2d::<f64>(&root, "Points", 3, POINT_CHUNK, path)?;
         for topo in TOPOLOGIES {
-            let g = root
-                .create_group(topo)
-                .map_err(e("create topology group"))?;
-            let chunk = if topo == "Vertices" {
-                POINT_CHUNK
-            } else {
-                STEP_CHUNK
-            };
+            let g = root.create_group(topo).map_err(e("create topology group"))?;
+            let chunk = if topo == "Vertices" { POINT_CHUNK } else { STEP_CHUNK };
             new_1d::<i64>(&g, "NumberOfCells", STEP_CHUNK, path)?;
             new_1d::<i64>(&g, "NumberOfConnectivityIds", STEP_CHUNK, path)?;
             new_1d::<i64>(&g, "Offsets", chunk, path)?;
             new_1d::<i64>(&g, "Connectivity", chunk, path)?;
         }
-        let pd = root
-            .create_group("PointData")
-            .map_err(e("create PointData"))?;
+        let pd = root.create_group("PointData").map_err(e("create PointData"))?;
         for (name, kind) in POINT_ARRAYS {
             match kind {
                 ArrayKind::Scalar => new_1d::<f64>(&pd, name, POINT_CHUNK, path)?,
@@ -181,11 +173,7 @@ impl VtkHdfWriter {
             };
         }
         let steps = root.create_group("Steps").map_err(e("create Steps"))?;
-        steps
-            .new_attr::<i64>()
-            .create("NSteps")
-            .and_then(|a| a.write_scalar(&0i64))
-            .map_err(e("write NSteps"))?;
+        steps.new_attr::<i64>().create("NSteps").and_then(|a| a.write_scalar(&0i64)).map_err(e("write NSteps"))?;
         new_1d::<f64>(&steps, "Values", STEP_CHUNK, path)?;
         for n in ["PartOffsets", "NumberOfParts", "PointOffsets"] {
             new_1d::<i64>(&steps, n, STEP_CHUNK, path)?;
@@ -193,18 +181,12 @@ impl VtkHdfWriter {
         for n in ["CellOffsets", "ConnectivityIdOffsets"] {
             new_2d::<i64>(&steps, n, 4, STEP_CHUNK, path)?;
         }
-        let pdo = steps
-            .create_group("PointDataOffsets")
-            .map_err(e("create PointDataOffsets"))?;
+        let pdo = steps.create_group("PointDataOffsets").map_err(e("create PointDataOffsets"))?;
         for (name, _) in POINT_ARRAYS {
             new_1d::<i64>(&pdo, name, STEP_CHUNK, path)?;
         }
         file.close().map_err(e("close"))?;
-        Ok(VtkHdfWriter {
-            path: path.to_path_buf(),
-            n_steps: 0,
-            n_points: 0,
-        })
+        Ok(VtkHdfWriter { path: path.to_path_buf(), n_steps: 0, n_points: 0 })
     }
 
     /// Opens an existing file to append steps (for `--resume`). Every dataset is cut back to the
@@ -217,11 +199,7 @@ impl VtkHdfWriter {
         let n_steps = read_nsteps(&steps, path)?;
         let n_points = truncate_to_steps(&root, n_steps, path)?;
         file.close().map_err(h5err(path, "close"))?;
-        Ok(VtkHdfWriter {
-            path: path.to_path_buf(),
-            n_steps,
-            n_points,
-        })
+        Ok(VtkHdfWriter { path: path.to_path_buf(), n_steps, n_points })
     }
 
     /// Drops the committed steps whose time is later than `time` (s) — e.g. the steps written
@@ -231,19 +209,11 @@ impl VtkHdfWriter {
         let file = File::open_rw(&path).map_err(h5err(&path, "cannot open HDF5 file"))?;
         let root = group(&file, "VTKHDF", &path)?;
         let steps = group(&root, "Steps", &path)?;
-        let values: Vec<f64> = dataset(&steps, "Values", &path)?
-            .read_raw()
-            .map_err(h5err(&path, "read Steps/Values"))?;
-        let keep = values
-            .iter()
-            .take(self.n_steps)
-            .take_while(|t| **t <= time)
-            .count();
+        let values: Vec<f64> =
+            dataset(&steps, "Values", &path)?.read_raw().map_err(h5err(&path, "read Steps/Values"))?;
+        let keep = values.iter().take(self.n_steps).take_while(|t| **t <= time).count();
         self.n_points = truncate_to_steps(&root, keep, &path)?;
-        steps
-            .attr("NSteps")
-            .and_then(|a| a.write_scalar(&(keep as i64)))
-            .map_err(h5err(&path, "write NSteps"))?;
+        steps.attr("NSteps").and_then(|a| a.write_scalar(&(keep as i64))).map_err(h5err(&path, "write NSteps"))?;
         file.close().map_err(h5err(&path, "close"))?;
         self.n_steps = keep;
         Ok(keep)
@@ -274,22 +244,14 @@ impl VtkHdfWriter {
         let p0 = self.n_points as i64; // points, vertex cells and vertex connectivity ids before
 
         // 1. Bulk data: points, point arrays, cells.
-        let pts: Vec<[f64; 3]> = particles
-            .position
-            .iter()
-            .map(|x| [x[0], x[1], x[2]])
-            .collect();
+        let pts: Vec<[f64; 3]> = particles.position.iter().map(|x| [x[0], x[1], x[2]]).collect();
         append_2d(&dataset(&root, "Points", p)?, &pts, p)?;
         let pd = group(&root, "PointData", p)?;
         for (name, _) in POINT_ARRAYS {
             let ds = dataset(&pd, name, p)?;
             match name {
                 "velocity" => {
-                    let v: Vec<[f64; 3]> = particles
-                        .velocity
-                        .iter()
-                        .map(|u| [u[0], u[1], u[2]])
-                        .collect();
+                    let v: Vec<[f64; 3]> = particles.velocity.iter().map(|u| [u[0], u[1], u[2]]).collect();
                     append_2d(&ds, &v, p)?
                 }
                 "deviatoric_stress" => {
@@ -336,21 +298,14 @@ impl VtkHdfWriter {
         append_1d(&dataset(&steps, "NumberOfParts", p)?, &[1i64], p)?;
         append_1d(&dataset(&steps, "PointOffsets", p)?, &[p0], p)?;
         append_2d(&dataset(&steps, "CellOffsets", p)?, &[[p0, 0, 0, 0]], p)?;
-        append_2d(
-            &dataset(&steps, "ConnectivityIdOffsets", p)?,
-            &[[p0, 0, 0, 0]],
-            p,
-        )?;
+        append_2d(&dataset(&steps, "ConnectivityIdOffsets", p)?, &[[p0, 0, 0, 0]], p)?;
         let pdo = group(&steps, "PointDataOffsets", p)?;
         for (name, _) in POINT_ARRAYS {
             append_1d(&dataset(&pdo, name, p)?, &[p0], p)?;
         }
 
         // 4. Commit mark, then close (flushes everything to the OS).
-        steps
-            .attr("NSteps")
-            .and_then(|a| a.write_scalar(&((step + 1) as i64)))
-            .map_err(e("write NSteps"))?;
+        steps.attr("NSteps").and_then(|a| a.write_scalar(&((step + 1) as i64))).map_err(e("write NSteps"))?;
         file.close().map_err(e("close"))?;
         self.n_steps += 1;
         self.n_points += n as u64;
@@ -394,10 +349,7 @@ fn check_lengths(ps: &Particles, path: &Path) -> Result<(), IoError> {
     ];
     for (name, len) in lens {
         if len != n {
-            return Err(IoError::new(
-                path,
-                format!("particle field {name} has {len} entries, position has {n}"),
-            ));
+            return Err(IoError::new(path, format!("particle field {name} has {len} entries, position has {n}")));
         }
     }
     Ok(())
@@ -411,13 +363,7 @@ fn new_1d<T: H5Type>(g: &Group, name: &str, chunk: usize, path: &Path) -> Result
         .map_err(|e| IoError::new(path, format!("create dataset {name}: {e}")))
 }
 
-fn new_2d<T: H5Type>(
-    g: &Group,
-    name: &str,
-    cols: usize,
-    chunk: usize,
-    path: &Path,
-) -> Result<Dataset, IoError> {
+fn new_2d<T: H5Type>(g: &Group, name: &str, cols: usize, chunk: usize, path: &Path) -> Result<Dataset, IoError> {
     g.new_dataset::<T>()
         .chunk((chunk, cols))
         .shape((0.., cols))
@@ -426,13 +372,11 @@ fn new_2d<T: H5Type>(
 }
 
 fn group(g: &Group, name: &str, path: &Path) -> Result<Group, IoError> {
-    g.group(name)
-        .map_err(|e| IoError::new(path, format!("missing group {name}: {e}")))
+    g.group(name).map_err(|e| IoError::new(path, format!("missing group {name}: {e}")))
 }
 
 fn dataset(g: &Group, name: &str, path: &Path) -> Result<Dataset, IoError> {
-    g.dataset(name)
-        .map_err(|e| IoError::new(path, format!("missing dataset {}/{name}: {e}", g.name())))
+    g.dataset(name).map_err(|e| IoError::new(path, format!("missing dataset {}/{name}: {e}", g.name())))
 }
 
 fn append_1d<T: H5Type>(ds: &Dataset, data: &[T], path: &Path) -> Result<(), IoError> {
@@ -443,11 +387,7 @@ fn append_1d<T: H5Type>(ds: &Dataset, data: &[T], path: &Path) -> Result<(), IoE
         .map_err(|e| IoError::new(path, format!("append to {}: {e}", ds.name())))
 }
 
-fn append_2d<T: H5Type, const N: usize>(
-    ds: &Dataset,
-    data: &[[T; N]],
-    path: &Path,
-) -> Result<(), IoError> {
+fn append_2d<T: H5Type, const N: usize>(ds: &Dataset, data: &[[T; N]], path: &Path) -> Result<(), IoError> {
     let cur = ds.shape().first().copied().unwrap_or(0);
     let end = cur + data.len();
     ds.resize((end, N))
@@ -456,10 +396,7 @@ fn append_2d<T: H5Type, const N: usize>(
 }
 
 fn read_nsteps(steps: &Group, path: &Path) -> Result<usize, IoError> {
-    let n: i64 = steps
-        .attr("NSteps")
-        .and_then(|a| a.read_scalar())
-        .map_err(h5err(path, "read Steps@NSteps"))?;
+    let n: i64 = steps.attr("NSteps").and_then(|a| a.read_scalar()).map_err(h5err(path, "read Steps@NSteps"))?;
     usize::try_from(n).map_err(|_| IoError::new(path, format!("negative NSteps {n}")))
 }
 
@@ -469,10 +406,7 @@ fn check_layout(root: &Group, path: &Path) -> Result<(), IoError> {
         .and_then(|a| a.read_scalar())
         .map_err(h5err(path, "not a VTKHDF PolyData file (Type attribute)"))?;
     if ty.as_str() != "PolyData" {
-        return Err(IoError::new(
-            path,
-            format!("VTKHDF Type is {:?}, expected PolyData", ty.as_str()),
-        ));
+        return Err(IoError::new(path, format!("VTKHDF Type is {:?}, expected PolyData", ty.as_str())));
     }
     for (name, _) in POINT_ARRAYS {
         dataset(&group(root, "PointData", path)?, name, path)?;
@@ -483,17 +417,10 @@ fn check_layout(root: &Group, path: &Path) -> Result<(), IoError> {
 /// Cuts every dataset back to the first `keep` steps; returns their total number of points.
 /// Fails if a dataset is shorter than those steps need (a file that is not ours or is damaged).
 fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoError> {
-    let counts: Vec<i64> = dataset(root, "NumberOfPoints", path)?
-        .read_raw()
-        .map_err(h5err(path, "read NumberOfPoints"))?;
+    let counts: Vec<i64> =
+        dataset(root, "NumberOfPoints", path)?.read_raw().map_err(h5err(path, "read NumberOfPoints"))?;
     if counts.len() < keep {
-        return Err(IoError::new(
-            path,
-            format!(
-                "NSteps is {keep} but NumberOfPoints has {} entries",
-                counts.len()
-            ),
-        ));
+        return Err(IoError::new(path, format!("NSteps is {keep} but NumberOfPoints has {} entries", counts.len())));
     }
     let pts: i64 = counts[..keep].iter().sum();
     let pts = usize::try_from(pts).map_err(|_| IoError::new(path, "negative point count"))?;
@@ -501,18 +428,11 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
         let mut shape = ds.shape();
         let have = shape.first().copied().unwrap_or(0);
         if have < rows {
-            return Err(IoError::new(
-                path,
-                format!(
-                    "dataset {} has {have} rows, {keep} steps need {rows}",
-                    ds.name()
-                ),
-            ));
+            return Err(IoError::new(path, format!("dataset {} has {have} rows, {keep} steps need {rows}", ds.name())));
         }
         if have > rows {
             shape[0] = rows;
-            ds.resize(shape)
-                .map_err(|e| IoError::new(path, format!("truncate {}: {e}", ds.name())))?;
+            ds.resize(shape).map_err(|e| IoError::new(path, format!("truncate {}: {e}", ds.name())))?;
         }
         Ok(())
     };
@@ -520,11 +440,7 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
     cut(dataset(root, "Points", path)?, pts)?;
     for topo in TOPOLOGIES {
         let g = group(root, topo, path)?;
-        let (cells, offsets) = if topo == "Vertices" {
-            (pts, pts + keep)
-        } else {
-            (0, keep)
-        };
+        let (cells, offsets) = if topo == "Vertices" { (pts, pts + keep) } else { (0, keep) };
         cut(dataset(&g, "NumberOfCells", path)?, keep)?;
         cut(dataset(&g, "NumberOfConnectivityIds", path)?, keep)?;
         cut(dataset(&g, "Offsets", path)?, offsets)?;
@@ -537,14 +453,7 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
         cut(dataset(&pd, name, path)?, pts)?;
         cut(dataset(&pdo, name, path)?, keep)?;
     }
-    for n in [
-        "Values",
-        "PartOffsets",
-        "NumberOfParts",
-        "PointOffsets",
-        "CellOffsets",
-        "ConnectivityIdOffsets",
-    ] {
+    for n in ["Values", "PartOffsets", "NumberOfParts", "PointOffsets", "CellOffsets", "ConnectivityIdOffsets"] {
         cut(dataset(&steps, n, path)?, keep)?;
     }
     Ok(pts as u64)
@@ -559,11 +468,7 @@ mod tests {
     pub(crate) fn block(n: usize, id0: u64) -> Particles {
         let mut p = Particles::default();
         for i in 0..n {
-            let x = Vec3::new(
-                i as f64 * 1e-5,
-                (i % 3) as f64 * 1e-5,
-                -((i / 3) as f64) * 1e-5,
-            );
+            let x = Vec3::new(i as f64 * 1e-5, (i % 3) as f64 * 1e-5, -((i / 3) as f64) * 1e-5);
             p.push(id0 + i as u64, (i % 2) as u8, x, 1e-5, 1.5e-5);
             p.velocity[i] = Vec3::new(i as f64, -1.0, 0.5);
             p.stress_dev[i] = SymTensor3([i as f64 * 1e6, 0.0, -(i as f64) * 1e6, 1e5, 0.0, 0.0]);
@@ -593,8 +498,7 @@ mod tests {
         let mut w = VtkHdfWriter::create(&path).unwrap();
         let counts = [10usize, 7, 4];
         for (k, n) in counts.iter().enumerate() {
-            w.write_step(k as f64 * 1e-6, &block(*n, 100 * k as u64))
-                .unwrap();
+            w.write_step(k as f64 * 1e-6, &block(*n, 100 * k as u64)).unwrap();
         }
         assert_eq!(w.n_steps(), 3);
         let f = File::open(&path).unwrap();
@@ -631,14 +535,8 @@ mod tests {
         assert_eq!(read_i64(&steps, "NumberOfParts"), vec![1, 1, 1]);
         assert_eq!(read_i64(&steps, "PointOffsets"), vec![0, 10, 17]);
         assert_eq!(steps.dataset("CellOffsets").unwrap().shape(), vec![3, 4]);
-        assert_eq!(
-            read_i64(&steps, "CellOffsets"),
-            vec![0, 0, 0, 0, 10, 0, 0, 0, 17, 0, 0, 0]
-        );
-        assert_eq!(
-            read_i64(&steps, "ConnectivityIdOffsets"),
-            read_i64(&steps, "CellOffsets")
-        );
+        assert_eq!(read_i64(&steps, "CellOffsets"), vec![0, 0, 0, 0, 10, 0, 0, 0, 17, 0, 0, 0]);
+        assert_eq!(read_i64(&steps, "ConnectivityIdOffsets"), read_i64(&steps, "CellOffsets"));
         let pdo = steps.group("PointDataOffsets").unwrap();
         let pd = root.group("PointData").unwrap();
         for (name, kind) in POINT_ARRAYS {
@@ -677,12 +575,7 @@ mod tests {
         {
             let f = File::open_rw(&path).unwrap();
             let root = f.group("VTKHDF").unwrap();
-            append_2d(
-                &root.dataset("Points").unwrap(),
-                &[[9.0, 9.0, 9.0]; 3],
-                &path,
-            )
-            .unwrap();
+            append_2d(&root.dataset("Points").unwrap(), &[[9.0, 9.0, 9.0]; 3], &path).unwrap();
             append_1d(&root.dataset("NumberOfPoints").unwrap(), &[3i64], &path).unwrap();
         }
         let mut w = VtkHdfWriter::open_append(&path).unwrap();
@@ -697,23 +590,13 @@ mod tests {
             let steps = root.group("Steps").unwrap();
             assert_eq!(read_i64(&steps, "PointOffsets"), vec![0, 5, 9]);
             let pts: Vec<f64> = root.dataset("Points").unwrap().read_raw().unwrap();
-            assert!(
-                pts.iter().all(|v| *v != 9.0),
-                "torn step's points must be gone"
-            );
+            assert!(pts.iter().all(|v| *v != 9.0), "torn step's points must be gone");
         }
         assert_eq!(w.truncate_after_time(1.5).unwrap(), 2);
         let f = File::open(&path).unwrap();
         let root = f.group("VTKHDF").unwrap();
         assert_eq!(read_i64(&root, "NumberOfPoints"), vec![5, 4]);
-        assert_eq!(
-            root.group("Vertices")
-                .unwrap()
-                .dataset("Offsets")
-                .unwrap()
-                .shape(),
-            vec![11]
-        );
+        assert_eq!(root.group("Vertices").unwrap().dataset("Offsets").unwrap().shape(), vec![11]);
         let _ = std::fs::remove_dir_all(&d);
     }
 
@@ -723,10 +606,7 @@ mod tests {
         let path = d.join("fields.vtkhdf");
         std::fs::write(&path, b"not hdf5 at all").unwrap();
         let e = VtkHdfWriter::open_append(&path).expect_err("must fail");
-        assert!(
-            e.to_string().starts_with(&path.display().to_string()),
-            "{e}"
-        );
+        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 

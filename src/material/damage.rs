@@ -156,22 +156,15 @@ mod tests {
         assert!((f0 - 0.18).abs() <= 2.0 * f64::EPSILON, "ε_f(0) measured {f0}, expected 0.18");
         // values.txt "J-C failure strain" row (paper Table 2), printed to 1e-4: the function of
         // its argument is the same; the argument is η = p/σ_vm here (study convention).
-        for (eta, want) in [(-1.0 / 3.0, 0.1401), (1.0 / 3.0, 0.2268), (0.6, 0.2701), (1.0, 0.3463)]
-        {
+        for (eta, want) in [(-1.0 / 3.0, 0.1401), (1.0 / 3.0, 0.2268), (0.6, 0.2701), (1.0, 0.3463)] {
             let got = d.failure_strain(eta, 0.0);
-            assert!(
-                (got - want).abs() <= 0.5e-4,
-                "η = {eta}: measured {got}, expected {want} ± 5e-5"
-            );
+            assert!((got - want).abs() <= 0.5e-4, "η = {eta}: measured {got}, expected {want} ± 5e-5");
         }
         let mut prev = d.failure_strain(-1.0, 0.0);
         for k in 1..=40 {
             let eta = -1.0 + 0.1 * k as f64;
             let f = d.failure_strain(eta, 0.0);
-            assert!(
-                f > prev,
-                "ε_f must grow with compression: ε_f({eta}) = {f} ≤ ε_f(prev) = {prev}"
-            );
+            assert!(f > prev, "ε_f must grow with compression: ε_f({eta}) = {f} ≤ ε_f(prev) = {prev}");
             prev = f;
         }
     }
@@ -180,19 +173,13 @@ mod tests {
     fn jc_failure_strain_rate_factor_matches_values_txt() {
         // values.txt: rate factor at 1e5 1/s = 1.1611809565095832
         let f = table2().failure_strain(0.0, 1e5) / 0.18;
-        assert!(
-            (f - 1.1611809565095832).abs() < 1e-14,
-            "measured {f}, expected 1.1611809565095832"
-        );
+        assert!((f - 1.1611809565095832).abs() < 1e-14, "measured {f}, expected 1.1611809565095832");
     }
 
     #[test]
     fn jc_failure_strain_is_clamped_positive_in_strong_tension() {
         let f = table2().failure_strain(-5.0, 0.0);
-        assert_eq!(
-            f, MIN_FAILURE_STRAIN,
-            "raw ε_f < 0 at η = −5 must clamp to {MIN_FAILURE_STRAIN}, got {f}"
-        );
+        assert_eq!(f, MIN_FAILURE_STRAIN, "raw ε_f < 0 at η = −5 must clamp to {MIN_FAILURE_STRAIN}, got {f}");
     }
 
     #[test]

@@ -47,10 +47,7 @@ mod tests {
             (e.bulk_modulus(), 105.2632e9, "K"),
             (e.p_wave_modulus(), 166.3319e9, "M"),
         ] {
-            assert!(
-                (got - want).abs() <= 0.05e6,
-                "{what}: measured {got}, expected {want} ± 0.05 MPa"
-            );
+            assert!((got - want).abs() <= 0.05e6, "{what}: measured {got}, expected {want} ± 0.05 MPa");
         }
     }
 }

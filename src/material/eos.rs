@@ -23,9 +23,6 @@ mod tests {
         assert_eq!(linear_pressure(rho0, rho0, a2), 0.0);
         let p = linear_pressure(rho0 * 1.01, rho0, a2);
         let want = a2 * rho0 * 0.01;
-        assert!(
-            p > 0.0 && ((p - want) / want).abs() < 1e-12,
-            "p = {p}, expected {want} (rel 1e-12)"
-        );
+        assert!(p > 0.0 && ((p - want) / want).abs() < 1e-12, "p = {p}, expected {want} (rel 1e-12)");
     }
 }

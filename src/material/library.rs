@@ -14,8 +14,8 @@
 
 use super::elastic::Elastic;
 use super::{
-    CowperSymonds, Damage, JohnsonCook, JohnsonCookDamage, LinearHardening, Material, ModelName,
-    ReturnMapTolerance, StrainRateMeasure, Strength, TriaxialityConvention,
+    CowperSymonds, Damage, JohnsonCook, JohnsonCookDamage, LinearHardening, Material, ModelName, ReturnMapTolerance,
+    StrainRateMeasure, Strength, TriaxialityConvention,
 };
 use crate::error::InputError;
 use serde::Deserialize;
@@ -39,15 +39,10 @@ pub fn embedded_material(stem: &str) -> Option<&'static str> {
 /// Loads `path` (a material TOML), applies the case's overrides (a nested table such as
 /// `{"johnson-cook": {"damage": {"d3": 1.2}}}`), builds the material for `model`,
 /// validates it. Errors name the file and the dotted key (`johnson-cook.damage.d3`).
-pub fn load_material(
-    path: &Path,
-    model: ModelName,
-    overrides: &toml::Table,
-) -> Result<Material, InputError> {
+pub fn load_material(path: &Path, model: ModelName, overrides: &toml::Table) -> Result<Material, InputError> {
     let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError::new(label.clone(), "(file)", format!("cannot read material file: {e}"))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(label.clone(), "(file)", format!("cannot read material file: {e}")))?;
     load_material_str(&text, &label, model, overrides)
 }
 
@@ -111,9 +106,7 @@ fn schema(path: &str) -> Option<Spec> {
             ("cowper-symonds", Table, false),
             ("johnson-cook", Table, false),
         ],
-        "linear-hardening" => {
-            &[("a", Number, true), ("b", Number, true), ("failure_strain", Number, true)]
-        }
+        "linear-hardening" => &[("a", Number, true), ("b", Number, true), ("failure_strain", Number, true)],
         "cowper-symonds" => &[
             ("a", Number, true),
             ("b", Number, true),
@@ -151,8 +144,7 @@ fn join(path: &str, key: &str) -> String {
 }
 
 fn lookup(path: &str, key: &str) -> Result<Kind, (String, String)> {
-    let spec = schema(path)
-        .ok_or_else(|| (path.to_string(), "not a table of the material schema".to_string()))?;
+    let spec = schema(path).ok_or_else(|| (path.to_string(), "not a table of the material schema".to_string()))?;
     spec.iter().find(|(k, _, _)| *k == key).map(|(_, kind, _)| *kind).ok_or_else(|| {
         let names: Vec<&str> = spec.iter().map(|(k, _, _)| *k).collect();
         (join(path, key), format!("unknown key (expected one of: {})", names.join(", ")))
@@ -164,18 +156,12 @@ fn type_name(v: &toml::Value) -> &'static str {
 }
 
 /// Merges `over` into `base`; every override key must be a key of the material schema.
-fn merge_overrides(
-    base: &mut toml::Table,
-    over: &toml::Table,
-    path: &str,
-) -> Result<(), (String, String)> {
+fn merge_overrides(base: &mut toml::Table, over: &toml::Table, path: &str) -> Result<(), (String, String)> {
     for (key, value) in over {
         let full = join(path, key);
         match (lookup(path, key)?, value) {
             (Kind::Table, toml::Value::Table(sub)) => {
-                let entry = base
-                    .entry(key.clone())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                let entry = base.entry(key.clone()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
                 if !entry.is_table() {
                     *entry = toml::Value::Table(toml::Table::new());
                 }
@@ -183,12 +169,8 @@ fn merge_overrides(
                     merge_overrides(t, sub, &full)?;
                 }
             }
-            (Kind::Table, v) => {
-                return Err((full, format!("override must be a table, got a {}", type_name(v))))
-            }
-            (_, toml::Value::Table(_)) => {
-                return Err((full, "override must be a value, got a table".to_string()))
-            }
+            (Kind::Table, v) => return Err((full, format!("override must be a table, got a {}", type_name(v)))),
+            (_, toml::Value::Table(_)) => return Err((full, "override must be a value, got a table".to_string())),
             (_, v) => {
                 base.insert(key.clone(), v.clone());
             }
@@ -204,9 +186,7 @@ fn check_schema(table: &toml::Table, path: &str) -> Result<(), (String, String)>
         match (lookup(path, key)?, value) {
             (Kind::Number, toml::Value::Integer(_)) => {}
             (Kind::Number, toml::Value::Float(f)) if f.is_finite() => {}
-            (Kind::Number, toml::Value::Float(f)) => {
-                return Err((full, format!("must be a finite number, got {f}")))
-            }
+            (Kind::Number, toml::Value::Float(f)) => return Err((full, format!("must be a finite number, got {f}"))),
             (Kind::Text, toml::Value::String(_)) => {}
             (Kind::Choice(choices), toml::Value::String(s)) => {
                 if !choices.contains(&s.as_str()) {
@@ -322,10 +302,7 @@ fn validate(f: &MaterialFile) -> Check {
     positive("density", f.density)?;
     positive("youngs_modulus", f.youngs_modulus)?;
     if !(f.poisson_ratio > -1.0 && f.poisson_ratio < 0.5) {
-        return Err((
-            "poisson_ratio".into(),
-            format!("must be in (-1, 0.5), got {}", f.poisson_ratio),
-        ));
+        return Err(("poisson_ratio".into(), format!("must be in (-1, 0.5), got {}", f.poisson_ratio)));
     }
     if let Some(t) = &f.linear_hardening {
         positive("linear-hardening.a", t.a)?;
@@ -374,10 +351,7 @@ fn build(f: &MaterialFile, model: ModelName) -> Result<Material, (String, String
     let missing = || {
         (
             model.as_str().to_string(),
-            format!(
-                "no [{model}] table in this material file (model tables present: {})",
-                tables_present(f)
-            ),
+            format!("no [{model}] table in this material file (model tables present: {})", tables_present(f)),
         )
     };
     let (strength, damage) = match model {
@@ -391,14 +365,7 @@ fn build(f: &MaterialFile, model: ModelName) -> Result<Material, (String, String
         ModelName::CowperSymonds => {
             let t = f.cowper_symonds.as_ref().ok_or_else(missing)?;
             (
-                Strength::CowperSymonds(CowperSymonds {
-                    a: t.a,
-                    b: t.b,
-                    n: t.n,
-                    p: t.p,
-                    r: t.r,
-                    rate: t.rate,
-                }),
+                Strength::CowperSymonds(CowperSymonds { a: t.a, b: t.b, n: t.n, p: t.p, r: t.r, rate: t.rate }),
                 Damage::MaxPlasticStrain { failure_strain: t.failure_strain },
             )
         }
@@ -411,13 +378,7 @@ fn build(f: &MaterialFile, model: ModelName) -> Result<Material, (String, String
                 )
             })?;
             (
-                Strength::JohnsonCook(JohnsonCook {
-                    a: t.a,
-                    b: t.b,
-                    n: t.n,
-                    c: t.c,
-                    reference_rate: t.reference_rate,
-                }),
+                Strength::JohnsonCook(JohnsonCook { a: t.a, b: t.b, n: t.n, c: t.c, reference_rate: t.reference_rate }),
                 Damage::JohnsonCook(JohnsonCookDamage {
                     d1: d.d1,
                     d2: d.d2,
@@ -459,10 +420,7 @@ mod tests {
             assert_eq!(m.elastic, Elastic { youngs_modulus: 120e9, poisson_ratio: 0.31 });
             assert_eq!(m.strength.model_name(), model.as_str());
             assert_eq!(m.strength.flow_stress(0.0, 0.0), 1098e6, "{model}: σ_y(0, 0) must be A");
-            assert!(
-                (m.damage.failure_strain(0.0, 0.0) - 0.18).abs() < 1e-15,
-                "{model}: ε_f(0) must be 0.18"
-            );
+            assert!((m.damage.failure_strain(0.0, 0.0) - 0.18).abs() < 1e-15, "{model}: ε_f(0) must be 0.18");
         }
     }
 
@@ -479,28 +437,21 @@ mod tests {
 
     #[test]
     fn override_changes_the_value() {
-        let m =
-            ti(ModelName::JohnsonCook, &ov("[johnson-cook.damage]\nd3 = 1.2\n")).expect("loads");
+        let m = ti(ModelName::JohnsonCook, &ov("[johnson-cook.damage]\nd3 = 1.2\n")).expect("loads");
         match m.damage {
             Damage::JohnsonCook(d) => assert_eq!(d.d3, 1.2),
             other => panic!("expected J-C damage, got {other:?}"),
         }
-        let m =
-            ti(ModelName::LinearHardening, &ov("[linear-hardening]\na = 2.0e9\n")).expect("loads");
+        let m = ti(ModelName::LinearHardening, &ov("[linear-hardening]\na = 2.0e9\n")).expect("loads");
         assert_eq!(m.strength.flow_stress(0.0, 0.0), 2.0e9);
     }
 
     #[test]
     fn unknown_override_key_names_its_dotted_path() {
-        let e = ti(ModelName::JohnsonCook, &ov("[johnson-cook.damage]\nd9 = 1.0\n"))
-            .expect_err("d9 is unknown");
-        assert_eq!(
-            (e.file.as_str(), e.key.as_str()),
-            ("materials/ti-6al-4v.toml", "johnson-cook.damage.d9")
-        );
+        let e = ti(ModelName::JohnsonCook, &ov("[johnson-cook.damage]\nd9 = 1.0\n")).expect_err("d9 is unknown");
+        assert_eq!((e.file.as_str(), e.key.as_str()), ("materials/ti-6al-4v.toml", "johnson-cook.damage.d9"));
         assert!(e.reason.starts_with("unknown key"), "reason: {}", e.reason);
-        let e = ti(ModelName::JohnsonCook, &ov("[johnson-cook]\ndamage = 3\n"))
-            .expect_err("damage must be a table");
+        let e = ti(ModelName::JohnsonCook, &ov("[johnson-cook]\ndamage = 3\n")).expect_err("damage must be a table");
         assert_eq!(e.key, "johnson-cook.damage");
     }
 
@@ -518,39 +469,14 @@ mod tests {
             ("poisson_ratio = 0.5\n", ModelName::JohnsonCook, "poisson_ratio", "(-1, 0.5)"),
             ("youngs_modulus = -1.0\n", ModelName::JohnsonCook, "youngs_modulus", "> 0"),
             ("density = 0\n", ModelName::JohnsonCook, "density", "> 0"),
-            (
-                "[linear-hardening]\na = -1.0\n",
-                ModelName::LinearHardening,
-                "linear-hardening.a",
-                "> 0",
-            ),
-            (
-                "[linear-hardening]\nb = -1.0\n",
-                ModelName::LinearHardening,
-                "linear-hardening.b",
-                "≥ 0",
-            ),
+            ("[linear-hardening]\na = -1.0\n", ModelName::LinearHardening, "linear-hardening.a", "> 0"),
+            ("[linear-hardening]\nb = -1.0\n", ModelName::LinearHardening, "linear-hardening.b", "≥ 0"),
             ("[cowper-symonds]\np = 0.0\n", ModelName::CowperSymonds, "cowper-symonds.p", "> 0"),
             ("[cowper-symonds]\nr = -120.0\n", ModelName::CowperSymonds, "cowper-symonds.r", "> 0"),
-            (
-                "[cowper-symonds]\nrate = \"total\"\n",
-                ModelName::CowperSymonds,
-                "cowper-symonds.rate",
-                "\"plastic\"",
-            ),
+            ("[cowper-symonds]\nrate = \"total\"\n", ModelName::CowperSymonds, "cowper-symonds.rate", "\"plastic\""),
             ("[johnson-cook]\nn = 0.0\n", ModelName::JohnsonCook, "johnson-cook.n", "> 0"),
-            (
-                "[johnson-cook.damage]\nd3 = \"abc\"\n",
-                ModelName::JohnsonCook,
-                "johnson-cook.damage.d3",
-                "number",
-            ),
-            (
-                "[johnson-cook.damage]\nd1 = nan\n",
-                ModelName::JohnsonCook,
-                "johnson-cook.damage.d1",
-                "finite",
-            ),
+            ("[johnson-cook.damage]\nd3 = \"abc\"\n", ModelName::JohnsonCook, "johnson-cook.damage.d3", "number"),
+            ("[johnson-cook.damage]\nd1 = nan\n", ModelName::JohnsonCook, "johnson-cook.damage.d1", "finite"),
             ("[johnson-cook]\na = inf\n", ModelName::JohnsonCook, "johnson-cook.a", "finite"),
             (
                 "[linear-hardening]\nfailure_strain = 0.0\n",
@@ -562,27 +488,25 @@ mod tests {
         for (text, model, key, reason) in cases {
             let e = ti(*model, &ov(text)).expect_err(text);
             assert_eq!(e.key, *key, "override {text:?}: {e}");
-            assert!(
-                e.reason.contains(reason),
-                "override {text:?}: reason {:?} should mention {reason:?}",
-                e.reason
-            );
+            assert!(e.reason.contains(reason), "override {text:?}: reason {:?} should mention {reason:?}", e.reason);
         }
     }
 
     #[test]
     fn missing_key_is_reported_with_its_path() {
-        let text = TI_6AL_4V.replace("b = 1092.0e6               # Pa — Leguizamón et al. 2016, Table 2 (B, used as the linear slope)", "");
-        let e = load_material_str(&text, "f.toml", ModelName::LinearHardening, &toml::Table::new())
-            .expect_err("b missing");
+        let text = TI_6AL_4V.replace(
+            "b = 1092.0e6               # Pa — Leguizamón et al. 2016, Table 2 (B, used as the linear slope)",
+            "",
+        );
+        let e =
+            load_material_str(&text, "f.toml", ModelName::LinearHardening, &toml::Table::new()).expect_err("b missing");
         assert_eq!((e.key.as_str(), e.reason.as_str()), ("linear-hardening.b", "missing"));
     }
 
     #[test]
     fn toml_syntax_error_reports_line_and_column() {
         let text = "name = \"x\"\ndensity = = 3\n";
-        let e = load_material_str(text, "bad.toml", ModelName::JohnsonCook, &toml::Table::new())
-            .expect_err("syntax");
+        let e = load_material_str(text, "bad.toml", ModelName::JohnsonCook, &toml::Table::new()).expect_err("syntax");
         assert_eq!(e.file, "bad.toml");
         assert!(e.key.starts_with("line 2, column "), "key {:?} should locate line 2", e.key);
         assert!(e.reason.starts_with("TOML syntax error"), "reason {:?}", e.reason);
@@ -590,14 +514,10 @@ mod tests {
 
     #[test]
     fn mean_stress_convention_is_converted_to_the_study_convention() {
-        let o =
-            ov("[johnson-cook.damage]\nd3 = -0.48\ntriaxiality = \"mean-stress-over-von-mises\"\n");
+        let o = ov("[johnson-cook.damage]\nd3 = -0.48\ntriaxiality = \"mean-stress-over-von-mises\"\n");
         let a = ti(ModelName::JohnsonCook, &o).expect("loads");
         let b = ti(ModelName::JohnsonCook, &toml::Table::new()).expect("loads");
-        assert_eq!(
-            a.damage, b.damage,
-            "σ_m/σ_vm with D3 = −0.48 must equal p/σ_vm with D3 = +0.48"
-        );
+        assert_eq!(a.damage, b.damage, "σ_m/σ_vm with D3 = −0.48 must equal p/σ_vm with D3 = +0.48");
     }
 
     #[test]

@@ -24,9 +24,7 @@ pub use damage::{Damage, DamageModel, JohnsonCookDamage, TriaxialityConvention};
 pub use elastic::Elastic;
 pub use library::{embedded_material, load_material, load_material_str};
 pub use return_map::ReturnMapTolerance;
-pub use strength::{
-    CowperSymonds, FlowStress, JohnsonCook, LinearHardening, StrainRateMeasure, Strength,
-};
+pub use strength::{CowperSymonds, FlowStress, JohnsonCook, LinearHardening, StrainRateMeasure, Strength};
 
 use crate::math::{Mat3, SymTensor3};
 use crate::particles::PlasticState;
@@ -118,8 +116,7 @@ pub enum ModelName {
 
 impl ModelName {
     /// Every model, in the study's order.
-    pub const ALL: [ModelName; 3] =
-        [ModelName::LinearHardening, ModelName::CowperSymonds, ModelName::JohnsonCook];
+    pub const ALL: [ModelName; 3] = [ModelName::LinearHardening, ModelName::CowperSymonds, ModelName::JohnsonCook];
 
     /// Kebab-case name, as in case and material files (also the material-file table name).
     pub fn as_str(&self) -> &'static str {
@@ -215,11 +212,7 @@ pub fn jaumann_rotation(s: &SymTensor3, w: &Mat3, dt: f64) -> SymTensor3 {
     s.add(&SymTensor3::sym_of(&c).scale(dt))
 }
 
-fn check_inputs(
-    input: &PointInput,
-    stress_dev: &SymTensor3,
-    state: &PlasticState,
-) -> Result<(), ConstitutiveError> {
+fn check_inputs(input: &PointInput, stress_dev: &SymTensor3, state: &PlasticState) -> Result<(), ConstitutiveError> {
     if !(input.dt.is_finite() && input.dt > 0.0) {
         return Err(ConstitutiveError::NonFinite { what: "time step (must be finite and > 0)" });
     }
@@ -272,14 +265,7 @@ impl Constitutive for Material {
                 return_map_iterations: 0,
             }
         } else {
-            let sol = return_map::radial_return(
-                &self.strength,
-                trial_eq,
-                state.eqps,
-                g,
-                input.dt,
-                &self.tolerance,
-            )?;
+            let sol = return_map::radial_return(&self.strength, trial_eq, state.eqps, g, input.dt, &self.tolerance)?;
             let s_new = s_trial.scale(sol.flow_stress / trial_eq);
             let eta = damage::triaxiality(pressure, s_new.von_mises(), g);
             let eps_f = self.damage.failure_strain(eta, sol.d_eqps / input.dt);
@@ -299,9 +285,7 @@ impl Constitutive for Material {
             && out.d_damage.is_finite()
             && out.d_plastic_work.is_finite())
         {
-            return Err(ConstitutiveError::NonFinite {
-                what: "updated stress, damage or plastic work",
-            });
+            return Err(ConstitutiveError::NonFinite { what: "updated stress, damage or plastic work" });
         }
         Ok(out)
     }

@@ -82,23 +82,15 @@ pub fn radial_return<F: FlowStress + ?Sized>(
     if gx <= tol {
         // Trial already on the surface within tolerance (roots closer to 0 than any
         // bracket search could resolve, e.g. C-S with (Δ/(RΔt))^{1/9} and g(0) ~ 1e-6 Pa).
-        return Ok(ReturnMapSolution {
-            d_eqps: 0.0,
-            flow_stress: sy0,
-            residual: gx,
-            iterations: 0,
-        });
+        return Ok(ReturnMapSolution { d_eqps: 0.0, flow_stress: sy0, residual: gx, iterations: 0 });
     }
     let mut dx_old = f64::INFINITY;
     let mut dx = f64::INFINITY;
     for it in 1..=tolerance.max_iterations {
         let dg = -three_g - flow.flow_stress_slope(eqps, x, dt);
         let newton = x - gx / dg;
-        let newton_ok = dg.is_finite()
-            && dg < 0.0
-            && newton > lo
-            && newton < hi
-            && (2.0 * gx).abs() <= (dx_old * dg).abs();
+        let newton_ok =
+            dg.is_finite() && dg < 0.0 && newton > lo && newton < hi && (2.0 * gx).abs() <= (dx_old * dg).abs();
         dx_old = dx;
         let x_new = if newton_ok { newton } else { bisection_point(lo, hi) };
         dx = x_new - x;
@@ -107,12 +99,7 @@ pub fn radial_return<F: FlowStress + ?Sized>(
             return Err(ConstitutiveError::NonFinite { what: "return-map residual" });
         }
         if g_new.abs() <= tol {
-            return Ok(ReturnMapSolution {
-                d_eqps: x_new,
-                flow_stress: sy,
-                residual: g_new,
-                iterations: it,
-            });
+            return Ok(ReturnMapSolution { d_eqps: x_new, flow_stress: sy, residual: g_new, iterations: it });
         }
         if g_new > 0.0 {
             lo = x_new;
@@ -122,10 +109,7 @@ pub fn radial_return<F: FlowStress + ?Sized>(
         x = x_new;
         gx = g_new;
     }
-    Err(ConstitutiveError::ReturnMapDidNotConverge {
-        residual: gx,
-        iterations: tolerance.max_iterations,
-    })
+    Err(ConstitutiveError::ReturnMapDidNotConverge { residual: gx, iterations: tolerance.max_iterations })
 }
 
 /// Smallest lower end, relative to the upper one, of the geometric bisection (–).
@@ -151,9 +135,7 @@ pub fn bisection_point(lo: f64, hi: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::strength::{
-        CowperSymonds, JohnsonCook, LinearHardening, StrainRateMeasure,
-    };
+    use crate::material::strength::{CowperSymonds, JohnsonCook, LinearHardening, StrainRateMeasure};
 
     const G: f64 = 120.0e9 / (2.0 * 1.31); // Table 2: E / (2(1 + ν))
 
@@ -161,41 +143,23 @@ mod tests {
     fn linear_hardening_converges_in_one_iteration() {
         let lh = LinearHardening { a: 1098e6, b: 1092e6 };
         for (trial, eqps) in [(1.2e9, 0.0), (5e9, 0.1), (1.0981e9, 0.0), (2e10, 0.5)] {
-            let sol = radial_return(&lh, trial, eqps, G, 1e-9, &ReturnMapTolerance::default())
-                .expect("converges");
-            assert_eq!(
-                sol.iterations, 1,
-                "σ̄ᵗʳ = {trial}: iterations {} (expected 1)",
-                sol.iterations
-            );
+            let sol = radial_return(&lh, trial, eqps, G, 1e-9, &ReturnMapTolerance::default()).expect("converges");
+            assert_eq!(sol.iterations, 1, "σ̄ᵗʳ = {trial}: iterations {} (expected 1)", sol.iterations);
             let want = (trial - 1098e6 - 1092e6 * eqps) / (3.0 * G + 1092e6);
-            assert!(
-                (sol.d_eqps - want).abs() <= 1e-12 * want,
-                "Δε̄ᵖ {} vs closed form {want}",
-                sol.d_eqps
-            );
+            assert!((sol.d_eqps - want).abs() <= 1e-12 * want, "Δε̄ᵖ {} vs closed form {want}", sol.d_eqps);
         }
     }
 
     #[test]
     fn rate_dependent_returns_converge_from_the_virgin_state() {
         let jc = JohnsonCook { a: 1098e6, b: 1092e6, n: 0.93, c: 0.014, reference_rate: 1.0 };
-        let cs = CowperSymonds {
-            a: 1098e6,
-            b: 1092e6,
-            n: 0.93,
-            p: 9.0,
-            r: 120.0,
-            rate: StrainRateMeasure::Plastic,
-        };
+        let cs = CowperSymonds { a: 1098e6, b: 1092e6, n: 0.93, p: 9.0, r: 120.0, rate: StrainRateMeasure::Plastic };
         let tol = ReturnMapTolerance::default();
         let mut worst = 0;
         for dt in [1e-10, 3e-10, 1e-9, 1e-7, 1e-3] {
             for over in [1.0 + 1e-9, 1.0 + 1e-6, 1.001, 1.1, 2.0, 10.0] {
                 let trial = 1098e6 * over;
-                for (name, flow) in
-                    [("J-C", &jc as &dyn FlowStress), ("C-S", &cs as &dyn FlowStress)]
-                {
+                for (name, flow) in [("J-C", &jc as &dyn FlowStress), ("C-S", &cs as &dyn FlowStress)] {
                     let sol = radial_return(flow, trial, 0.0, G, dt, &tol)
                         .unwrap_or_else(|e| panic!("{name} dt {dt} σ̄ᵗʳ {trial}: {e}"));
                     let sy = flow.flow_stress(sol.d_eqps, sol.d_eqps / dt);

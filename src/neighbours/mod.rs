@@ -65,9 +65,11 @@ impl NeighbourCsr {
     /// `true` when every slot has a valid reverse entry.
     pub fn is_symmetric(&self) -> bool {
         self.mirror.len() == self.index.len()
-            && self.mirror.iter().enumerate().all(|(s, &m)| {
-                (m as usize) < self.index.len() && self.mirror[m as usize] as usize == s
-            })
+            && self
+                .mirror
+                .iter()
+                .enumerate()
+                .all(|(s, &m)| (m as usize) < self.index.len() && self.mirror[m as usize] as usize == s)
     }
 }
 
@@ -142,11 +144,7 @@ impl NeighbourSearch {
 
 /// Largest |x − x_ref| over all particles (exact max, order-independent).
 pub fn max_displacement(reference: &[Vec3], positions: &[Vec3]) -> f64 {
-    reference
-        .par_iter()
-        .zip(positions.par_iter())
-        .map(|(a, b)| (a - b).norm())
-        .reduce(|| 0.0, f64::max)
+    reference.par_iter().zip(positions.par_iter()).map(|(a, b)| (a - b).norm()).reduce(|| 0.0, f64::max)
 }
 
 /// Keeps the candidate entries with `|x_i − x_j| < h_i + h_j` (symmetric test, so the result is

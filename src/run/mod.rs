@@ -1,3 +1,408 @@
-//! run (in progress)
+//! The impact loop: spheres hit the target one after another until the requested number of
+//! impacts (or an early stop once erosion is steady).
+//!
+//! Each impact: place the sphere (seeded impact point), step until contact is over and the
+//! sphere moves away (or `numerics.max_impact_time`), then a damped relaxation phase of
+//! `numerics.relaxation_time` removes residual vibration while keeping residual stress,
+//! plastic strain and damage. After every impact `summary.json` and `impacts.csv` are
+//! rewritten and `checkpoint.h5` is written atomically; a SIGINT/SIGTERM stops at the next
+//! step boundary with a checkpoint, so `--resume` continues bitwise where the run stopped.
 
+pub mod impacts;
+pub mod setup;
 pub mod steady;
+
+use crate::case::ResolvedCase;
+use crate::contact::impact::ImpactRecorder;
+use crate::contact::RigidSphere;
+use crate::error::FvpmError;
+use crate::io::summary::{ImpactRecord, RunStatus, Summary};
+use crate::io::vtkhdf::VtkHdfWriter;
+use crate::io::{checkpoint, summary};
+use crate::math::Vec3;
+use crate::solver::{Solver, World};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Phase of the impact in progress.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Phase {
+    /// The sphere is in flight or in contact.
+    Impact,
+    /// Damped relaxation after the sphere has left, until the given time (s).
+    Relax {
+        /// End of the relaxation phase (s).
+        until: f64,
+    },
+}
+
+/// Progress of the current impact (part of the checkpoint).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ImpactProgress {
+    /// Impact index (0-based).
+    pub index: usize,
+    /// Phase.
+    pub phase: Phase,
+    /// Time the impact started (s).
+    pub t_start: f64,
+    /// Recorder of contact figures.
+    pub recorder: ImpactRecorder,
+    /// Consecutive steps without contact after contact began.
+    pub free_steps: u32,
+    /// Sphere velocity and spin when it left (m/s, rad/s).
+    pub v_out: Vec3,
+    /// Spin when it left (rad/s).
+    pub spin_out: Vec3,
+    /// Eroded mass before the impact (kg).
+    pub eroded_before: f64,
+    /// Failure records before the impact.
+    pub failures_before: usize,
+}
+
+/// Everything of a run besides the particle arrays: the checkpoint's JSON part.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunState {
+    /// Format tag.
+    pub format: String,
+    /// World without its particles.
+    pub world: World,
+    /// Finished impacts.
+    pub impacts: Vec<ImpactRecord>,
+    /// Impact in progress.
+    pub current: Option<ImpactProgress>,
+    /// Steps since the last field frame.
+    pub steps_since_frame: u64,
+    /// Wall time of earlier sessions of this run (s).
+    pub wall_time_before: f64,
+}
+
+const STATE_FORMAT: &str = "fvpm-run-state-1";
+
+/// Output folder files.
+pub struct OutputFiles {
+    /// Folder.
+    pub dir: PathBuf,
+}
+
+impl OutputFiles {
+    /// `checkpoint.h5`.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.h5")
+    }
+    /// `fields.vtkhdf`.
+    pub fn fields(&self) -> PathBuf {
+        self.dir.join("fields.vtkhdf")
+    }
+}
+
+/// A prepared run: solver, world, impact plan and output.
+pub struct Simulation {
+    /// Resolved case.
+    pub case: ResolvedCase,
+    /// Case label for the summary.
+    pub case_label: String,
+    /// Solver.
+    pub solver: Solver,
+    /// Run state.
+    pub state: RunState,
+    /// Impact points on the surface plane (m), one per impact.
+    pub points: Vec<Vec3>,
+    /// Output files.
+    pub out: OutputFiles,
+    /// Relaxation damping rate (1/s).
+    pub relax_damping: f64,
+    /// Threads in use.
+    pub threads: usize,
+    /// Set by SIGINT/SIGTERM.
+    pub stop: Arc<AtomicBool>,
+    /// Progress verbosity (−1 quiet).
+    pub verbosity: i8,
+    /// Stop after this many steps in this session (tests of interruption), if set.
+    pub max_steps: Option<u64>,
+}
+
+/// How a call to [`Simulation::run`] ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunOutcome {
+    /// All impacts done (or steady early stop).
+    Completed,
+    /// Stopped by a signal or the step limit, with a checkpoint.
+    Interrupted,
+}
+
+impl Simulation {
+    /// Runs (or continues) the impact loop.
+    pub fn run(&mut self) -> Result<RunOutcome, FvpmError> {
+        let start = Instant::now();
+        let mut fields = if self.out.fields().exists() && self.state.world.steps > 0 {
+            let mut w = VtkHdfWriter::open_append(&self.out.fields())?;
+            w.truncate_after_time(self.state.world.time)?;
+            w
+        } else {
+            let mut w = VtkHdfWriter::create(&self.out.fields())?;
+            w.write_step(self.state.world.time, &self.state.world.particles)?;
+            w
+        };
+        let n_impacts = self.case.erodent.impacts as usize;
+        let mut progress = crate::cli::progress::Progress::new(self.verbosity, n_impacts);
+        let mut session_steps = 0u64;
+        let mut particle_steps = 0f64;
+        loop {
+            if self.state.current.is_none() {
+                let next = self.state.impacts.len();
+                if next >= n_impacts || self.steady_stop() {
+                    break;
+                }
+                self.begin_impact(next);
+            }
+            if self.stop.load(Ordering::Relaxed) || self.max_steps.is_some_and(|m| session_steps >= m) {
+                self.write_checkpoint(start)?;
+                self.write_summary(RunStatus::Running, None, start, particle_steps)?;
+                return Ok(RunOutcome::Interrupted);
+            }
+            let dt = self.solver.stable_dt(&self.state.world);
+            let n = self.state.world.particles.len() as f64;
+            let info = match self.solver.step(&mut self.state.world, dt) {
+                Ok(i) => i,
+                Err(e) => {
+                    let reason = e.to_string();
+                    let _ = self.write_checkpoint(start);
+                    self.write_summary(RunStatus::Failed, Some(reason.clone()), start, particle_steps)?;
+                    return Err(FvpmError::Run(reason));
+                }
+            };
+            session_steps += 1;
+            particle_steps += n;
+            self.state.steps_since_frame += 1;
+            let interval = self.case.numerics.output_interval;
+            if interval > 0 && self.state.steps_since_frame >= interval {
+                fields.write_step(self.state.world.time, &self.state.world.particles)?;
+                self.state.steps_since_frame = 0;
+            }
+            let finished = self.advance_phase(&info);
+            progress.tick(
+                self.state.impacts.len(),
+                self.state.world.steps,
+                start.elapsed().as_secs_f64(),
+                session_steps,
+            );
+            if finished {
+                if interval == 0 {
+                    fields.write_step(self.state.world.time, &self.state.world.particles)?;
+                    self.state.steps_since_frame = 0;
+                }
+                self.write_checkpoint(start)?;
+                self.write_summary(RunStatus::Running, None, start, particle_steps)?;
+                progress.impact_done(self.state.impacts.last());
+            }
+        }
+        self.write_checkpoint(start)?;
+        self.write_summary(RunStatus::Completed, None, start, particle_steps)?;
+        progress.finish();
+        Ok(RunOutcome::Completed)
+    }
+
+    fn steady_stop(&self) -> bool {
+        if !self.case.steady.early_stop || self.state.impacts.len() < self.case.steady.min_impacts as usize {
+            return false;
+        }
+        self.steady_estimate().steady
+    }
+
+    fn steady_estimate(&self) -> steady::SteadyEstimate {
+        let x: Vec<f64> = self.state.impacts.iter().map(|r| r.cumulative_erodent_mass_kg).collect();
+        let y: Vec<f64> = self.state.impacts.iter().map(|r| r.cumulative_eroded_mass_kg).collect();
+        steady::detect_steady(&x, &y, &steady::SteadyParams::default())
+    }
+
+    /// Places sphere `k` just above the surface on its incoming trajectory.
+    fn begin_impact(&mut self, k: usize) {
+        let e = &self.case.erodent;
+        let w = &mut self.state.world;
+        let point = self.points[k];
+        let alpha = e.angle_deg.to_radians();
+        let dir = Vec3::new(alpha.cos(), 0.0, -alpha.sin());
+        let r = 0.5 * e.diameter;
+        let surface = impacts::surface_height(&w.particles, &point, r);
+        let mut sphere = RigidSphere::new(Vec3::zeros(), e.diameter, e.density);
+        let touch = Vec3::new(point.x, point.y, surface + r);
+        sphere.position = touch - dir * (e.start_gap / alpha.sin());
+        sphere.velocity = dir * e.velocity;
+        let recorder = ImpactRecorder::new(sphere.velocity, surface);
+        w.sphere = Some(sphere);
+        w.sphere_force = Vec3::zeros();
+        w.sphere_torque = Vec3::zeros();
+        self.solver.params.global_damping = 0.0;
+        self.state.current = Some(ImpactProgress {
+            index: k,
+            phase: Phase::Impact,
+            t_start: w.time,
+            recorder,
+            free_steps: 0,
+            v_out: Vec3::zeros(),
+            spin_out: Vec3::zeros(),
+            eroded_before: w.eroded_mass,
+            failures_before: w.failures.len(),
+        });
+    }
+
+    /// Updates the impact's phase after a step; returns `true` when the impact is finished.
+    fn advance_phase(&mut self, info: &crate::solver::StepInfo) -> bool {
+        let numerics = &self.case.numerics;
+        let w = &mut self.state.world;
+        let Some(cur) = self.state.current.as_mut() else { return false };
+        match cur.phase {
+            Phase::Impact => {
+                let Some(sp) = w.sphere.as_ref() else { return false };
+                let z_low = sp.position.z - sp.radius;
+                cur.recorder.record(
+                    w.time,
+                    info.dt,
+                    &info.contact_force,
+                    &info.friction_force,
+                    z_low,
+                    info.max_overlap,
+                    info.contacts > 0,
+                );
+                if cur.recorder.contact_start.is_some() && info.contacts == 0 {
+                    cur.free_steps += 1;
+                } else {
+                    cur.free_steps = 0;
+                }
+                let left = cur.free_steps >= impacts::FREE_STEPS_TO_LEAVE && sp.velocity.z > 0.0;
+                let timed_out = w.time - cur.t_start > numerics.max_impact_time;
+                if left || timed_out {
+                    cur.v_out = sp.velocity;
+                    cur.spin_out = sp.angular_velocity;
+                    w.sphere = None;
+                    w.sphere_force = Vec3::zeros();
+                    w.sphere_torque = Vec3::zeros();
+                    self.solver.params.global_damping = self.relax_damping;
+                    cur.phase = Phase::Relax { until: w.time + numerics.relaxation_time };
+                }
+                false
+            }
+            Phase::Relax { until } => {
+                if w.time < until {
+                    return false;
+                }
+                self.solver.params.global_damping = 0.0;
+                let cur = self.state.current.take().expect("current impact");
+                let rec = impacts::impact_record(&self.case, &cur, &self.points[cur.index], w, &self.state.impacts);
+                self.state.impacts.push(rec);
+                true
+            }
+        }
+    }
+
+    fn write_checkpoint(&mut self, _start: Instant) -> Result<(), FvpmError> {
+        let particles = std::mem::take(&mut self.state.world.particles);
+        let json = serde_json::to_string(&self.state);
+        self.state.world.particles = particles;
+        let json = json
+            .map_err(|e| FvpmError::Io { path: self.out.checkpoint().display().to_string(), reason: e.to_string() })?;
+        checkpoint::write_checkpoint(&self.out.checkpoint(), &self.state.world.particles, &json)?;
+        Ok(())
+    }
+
+    fn write_summary(
+        &self,
+        status: RunStatus,
+        reason: Option<String>,
+        start: Instant,
+        particle_steps: f64,
+    ) -> Result<(), FvpmError> {
+        let s = build_summary(self, status, reason, start.elapsed().as_secs_f64(), particle_steps);
+        summary::write_summary(&self.out.dir, &s)?;
+        summary::write_impacts_csv(&self.out.dir, &s.impacts)?;
+        Ok(())
+    }
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        None
+    } else {
+        Some(s / n as f64)
+    }
+}
+
+/// Summary of the run so far.
+pub fn build_summary(
+    sim: &Simulation,
+    status: RunStatus,
+    reason: Option<String>,
+    wall: f64,
+    particle_steps: f64,
+) -> Summary {
+    let w = &sim.state.world;
+    let est = sim.steady_estimate();
+    let damage_failures = || w.failures.iter().filter(|f| !f.fragment);
+    let total_wall = sim.state.wall_time_before + wall;
+    Summary {
+        status,
+        failure_reason: reason,
+        case: sim.case_label.clone(),
+        material: sim.solver.material.name.clone(),
+        model: sim.case.model_name().to_owned(),
+        n_particles: w.particles.len(),
+        n_impacts: sim.state.impacts.len(),
+        initial_target_mass_kg: w.initial_mass,
+        target_mass_kg: w.particles.total_mass(),
+        erodent_mass_kg: sim.state.impacts.last().map(|r| r.cumulative_erodent_mass_kg).unwrap_or(0.0),
+        eroded_mass_kg: w.eroded_mass,
+        erosion_rate_mg_per_g: finite(steady::kg_per_kg_to_mg_per_g(est.rate)),
+        erosion_rate_ci95_mg_per_g: finite(steady::kg_per_kg_to_mg_per_g(est.ci95)),
+        steady: est.steady,
+        steady_from_impact: if est.steady { est.from_index } else { None },
+        mean_plastic_work_density_at_failure_j_per_m3: mean(damage_failures().map(|f| f.plastic_work_density)),
+        mean_ultimate_stress_pa: mean(damage_failures().map(|f| f.ultimate_stress)),
+        mean_failure_plastic_strain: mean(damage_failures().map(|f| f.failure_strain)),
+        steps: w.steps,
+        wall_time_s: total_wall,
+        particle_steps_per_s: if wall > 0.0 { particle_steps / wall } else { 0.0 },
+        threads: sim.threads,
+        impacts: sim.state.impacts.clone(),
+    }
+}
+
+fn finite(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// Prepares (or resumes) the run of `case` into `out_dir`.
+pub fn prepare(
+    case: ResolvedCase,
+    case_label: &str,
+    case_path: Option<&Path>,
+    out_dir: &Path,
+    resume: bool,
+    verbosity: i8,
+) -> Result<Simulation, FvpmError> {
+    setup::prepare(case, case_label, case_path, out_dir, resume, verbosity)
+}
+
+/// The checkpoint's JSON part for a fresh world.
+pub fn fresh_state(world: World) -> RunState {
+    RunState {
+        format: STATE_FORMAT.into(),
+        world,
+        impacts: vec![],
+        current: None,
+        steps_since_frame: 0,
+        wall_time_before: 0.0,
+    }
+}
+
+/// Checks a state read from a checkpoint.
+pub fn check_state_format(s: &RunState) -> bool {
+    s.format == STATE_FORMAT
+}

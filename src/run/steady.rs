@@ -88,11 +88,7 @@ struct LineFit {
 fn fit_line(x: &[f64], y: &[f64]) -> LineFit {
     let m = x.len();
     if m < 2 {
-        return LineFit {
-            slope: 0.0,
-            sse: 0.0,
-            sxx: 0.0,
-        };
+        return LineFit { slope: 0.0, sse: 0.0, sxx: 0.0 };
     }
     let mf = m as f64;
     let xm = x.iter().sum::<f64>() / mf;
@@ -103,14 +99,7 @@ fn fit_line(x: &[f64], y: &[f64]) -> LineFit {
         sxy += (xi - xm) * (yi - ym);
     }
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    let sse = if m <= 2 {
-        0.0
-    } else {
-        x.iter()
-            .zip(y)
-            .map(|(xi, yi)| (yi - ym - slope * (xi - xm)).powi(2))
-            .sum()
-    };
+    let sse = if m <= 2 { 0.0 } else { x.iter().zip(y).map(|(xi, yi)| (yi - ym - slope * (xi - xm)).powi(2)).sum() };
     LineFit { slope, sse, sxx }
 }
 
@@ -122,11 +111,7 @@ fn curvature_t(x: &[f64], y: &[f64]) -> Option<f64> {
         return None;
     }
     let xm = x.iter().sum::<f64>() / m as f64;
-    let (xmin, xmax) = x
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
+    let (xmin, xmax) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
     let half = 0.5 * (xmax - xmin);
     if half <= 0.0 {
         return None;
@@ -149,11 +134,7 @@ fn curvature_t(x: &[f64], y: &[f64]) -> Option<f64> {
             (yi - coef[0] - coef[1] * u - coef[2] * u * u).powi(2)
         })
         .sum();
-    let (ymin, ymax) = y
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
+    let (ymin, ymax) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
     let floor = 1e-9 * (ymax - ymin);
     let s2 = (sse / (m - 3) as f64).max(floor * floor);
     let var_c = s2 * inv[(2, 2)];
@@ -175,13 +156,7 @@ pub fn detect_steady(
     let n = cumulative_erodent_kg.len().min(cumulative_eroded_kg.len());
     let x = &cumulative_erodent_kg[..n];
     let y = &cumulative_eroded_kg[..n];
-    let none = SteadyEstimate {
-        steady: false,
-        rate: 0.0,
-        ci95: 0.0,
-        from_index: None,
-        n_points_used: 0,
-    };
+    let none = SteadyEstimate { steady: false, rate: 0.0, ci95: 0.0, from_index: None, n_points_used: 0 };
     if x.iter().chain(y).any(|v| !v.is_finite()) {
         return none;
     }
@@ -193,17 +168,10 @@ pub fn detect_steady(
         // Not enough points for a verdict; report the plain line fit.
         let f = fit_line(x, y);
         let ci = slope_ci95(&f, n);
-        return SteadyEstimate {
-            steady: false,
-            rate: f.slope,
-            ci95: ci,
-            from_index: Some(0),
-            n_points_used: n,
-        };
+        return SteadyEstimate { steady: false, rate: f.slope, ci95: ci, from_index: Some(0), n_points_used: n };
     }
-    let sse: Vec<f64> = (0..=n - m_min)
-        .map(|b| fit_line(&x[..b], &y[..b]).sse + fit_line(&x[b..], &y[b..]).sse)
-        .collect();
+    let sse: Vec<f64> =
+        (0..=n - m_min).map(|b| fit_line(&x[..b], &y[..b]).sse + fit_line(&x[b..], &y[b..]).sse).collect();
     let sse_min = sse.iter().copied().fold(f64::INFINITY, f64::min);
     let ym = y.iter().sum::<f64>() / n as f64;
     let sst: f64 = y.iter().map(|v| (v - ym).powi(2)).sum();
@@ -215,9 +183,7 @@ pub fn detect_steady(
     };
     // Onset refinement: move a curved start later, by at most a quarter of the points after b̂.
     let b_last = (b_fit + (n - b_fit) / 4).min(n - m_min);
-    let b = (b_fit..=b_last)
-        .find(|b| straight_from(*b))
-        .unwrap_or(b_fit);
+    let b = (b_fit..=b_last).find(|b| straight_from(*b)).unwrap_or(b_fit);
     let straight = straight_from(b);
     let m = n - b;
     let f = fit_line(&x[b..], &y[b..]);
@@ -403,10 +369,7 @@ mod tests {
             (0.95, 3.0, 2.3534),
         ] {
             let t = student_t_quantile(p, nu);
-            assert!(
-                (t - want).abs() < 1e-4,
-                "t({p}, {nu}) = {t:.6}, table {want}"
-            );
+            assert!((t - want).abs() < 1e-4, "t({p}, {nu}) = {t:.6}, table {want}");
         }
         // Closed form for one degree of freedom (Cauchy): tan(π (p − ½)).
         let exact = (std::f64::consts::PI * 0.475).tan();
@@ -434,13 +397,7 @@ mod tests {
         let y = x
             .iter()
             .enumerate()
-            .map(|(i, xi)| {
-                if i < k {
-                    0.0
-                } else {
-                    slope * (xi - xk) + sigma * gauss(&mut rng)
-                }
-            })
+            .map(|(i, xi)| if i < k { 0.0 } else { slope * (xi - xk) + sigma * gauss(&mut rng) })
             .collect();
         (x, y)
     }
@@ -463,24 +420,11 @@ mod tests {
             if e.from_index.is_some_and(|b| b.abs_diff(k) <= 2) {
                 onset_ok += 1;
             }
-            assert!(
-                e.ci95 > 0.0 && e.ci95 < 0.1 * slope,
-                "seed {seed}: ci95 {:.3e}",
-                e.ci95
-            );
+            assert!(e.ci95 > 0.0 && e.ci95 < 0.1 * slope, "seed {seed}: ci95 {:.3e}", e.ci95);
         }
-        assert!(
-            covered >= 45,
-            "95 % intervals cover the true slope in {covered}/{seeds} seeds, expected ≥ 45"
-        );
-        assert!(
-            steady >= 42,
-            "steady in {steady}/{seeds} seeds, expected ≥ 42 (5 % curvature test)"
-        );
-        assert!(
-            onset_ok >= 45,
-            "onset within ±2 of impact {k} in {onset_ok}/{seeds} seeds"
-        );
+        assert!(covered >= 45, "95 % intervals cover the true slope in {covered}/{seeds} seeds, expected ≥ 45");
+        assert!(steady >= 42, "steady in {steady}/{seeds} seeds, expected ≥ 42 (5 % curvature test)");
+        assert!(onset_ok >= 45, "onset within ±2 of impact {k} in {onset_ok}/{seeds} seeds");
     }
 
     #[test]
@@ -499,20 +443,13 @@ mod tests {
             let y: Vec<f64> = x
                 .iter()
                 .map(|xi| {
-                    let base = if *xi <= xk {
-                        a * xi * xi
-                    } else {
-                        a * xk * xk + slope * (xi - xk)
-                    };
+                    let base = if *xi <= xk { a * xi * xi } else { a * xk * xk + slope * (xi - xk) };
                     base + sigma * gauss(&mut rng)
                 })
                 .collect();
             let e = detect_steady(&x, &y, &SteadyParams::default());
             let b = e.from_index.unwrap();
-            assert!(
-                b + 5 >= k && b <= k + 3,
-                "seed {seed}: onset {b}, bend at impact {k}"
-            );
+            assert!(b + 5 >= k && b <= k + 3, "seed {seed}: onset {b}, bend at impact {k}");
             if e.steady && (e.rate - slope).abs() <= e.ci95 {
                 hits += 1;
             }
@@ -526,22 +463,13 @@ mod tests {
         let x: Vec<f64> = (1..=40).map(|i| i as f64 * dm).collect();
         let x_max = x[39];
         for (name, f) in [
-            (
-                "y ∝ x²",
-                Box::new(|v: f64| 1e-3 * v * v / x_max) as Box<dyn Fn(f64) -> f64>,
-            ),
+            ("y ∝ x²", Box::new(|v: f64| 1e-3 * v * v / x_max) as Box<dyn Fn(f64) -> f64>),
             ("y ∝ √x", Box::new(|v: f64| 1e-3 * (v * x_max).sqrt())),
-            (
-                "y ∝ x³",
-                Box::new(|v: f64| 1e-3 * v.powi(3) / (x_max * x_max)),
-            ),
+            ("y ∝ x³", Box::new(|v: f64| 1e-3 * v.powi(3) / (x_max * x_max))),
         ] {
             for (sigma_rel, seed) in [(0.0, 0u64), (1e-3, 1), (1e-3, 2)] {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                let y: Vec<f64> = x
-                    .iter()
-                    .map(|v| f(*v) + sigma_rel * 1e-3 * x_max * gauss(&mut rng))
-                    .collect();
+                let y: Vec<f64> = x.iter().map(|v| f(*v) + sigma_rel * 1e-3 * x_max * gauss(&mut rng)).collect();
                 let e = detect_steady(&x, &y, &SteadyParams::default());
                 assert!(
                     !e.steady,

@@ -227,7 +227,8 @@ pub struct Solver {
 }
 
 impl Solver {
-    /// Builds a solver and initialises the target: exact volumes, `mᵢ = ρ₀Vᵢ`, `ρᵢ = ρ₀`.
+    /// Builds a solver and initialises the target: exact volumes, `mᵢ = ρ₀Vᵢ`, `ρᵢ = ρ₀`
+    /// (a world with `initial_mass > 0` is a resumed one and keeps its masses).
     pub fn new(params: SolverParams, material: Material, contact: ContactParams, world: &mut World) -> Self {
         let p = &world.particles;
         let dx_min = p.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -247,6 +248,9 @@ impl Solver {
             c_shear,
         };
         s.refresh_geometry(world);
+        if world.initial_mass > 0.0 {
+            return s; // resumed world: masses, densities and accelerations come from the checkpoint
+        }
         let rho0 = s.material.density0;
         let p = &mut world.particles;
         for i in 0..p.len() {
@@ -284,16 +288,19 @@ impl Solver {
         {
             let p = &mut world.particles;
             let acc = &world.acceleration;
-            p.velocity.par_iter_mut().zip(p.position.par_iter_mut()).zip(acc.par_iter()).zip(p.fixed.par_iter()).for_each(
-                |(((v, x), a), &fixed)| {
+            p.velocity
+                .par_iter_mut()
+                .zip(p.position.par_iter_mut())
+                .zip(acc.par_iter())
+                .zip(p.fixed.par_iter())
+                .for_each(|(((v, x), a), &fixed)| {
                     if fixed {
                         *v = Vec3::zeros();
                     } else {
                         *v += a * (0.5 * dt);
                         *x += *v * dt;
                     }
-                },
-            );
+                });
             if let Some(sp) = world.sphere.as_mut() {
                 let g = self.params.gravity;
                 sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);

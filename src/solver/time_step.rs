@@ -32,7 +32,12 @@ pub fn stable_dt(solver: &Solver, world: &World) -> f64 {
             if delta <= 0.0 {
                 continue;
             }
-            let k = hertz::stiffness(cp.penalty_factor, cp.effective_modulus, hertz::effective_radius(sp.radius, rc), delta);
+            let k = hertz::stiffness(
+                cp.penalty_factor,
+                cp.effective_modulus,
+                hertz::effective_radius(sp.radius, rc),
+                delta,
+            );
             dt = dt.min(solver.params.contact_cfl * hertz::stable_dt(p.mass[i], k));
         }
     }

@@ -32,7 +32,11 @@ pub fn block(nx: usize, ny: usize, nz: usize, dx: f64) -> Particles {
 pub fn contact_for(mat: &Material, penalty: f64, mu: f64) -> ContactParams {
     ContactParams {
         penalty_factor: penalty,
-        effective_modulus: fvpm::contact::hertz::effective_modulus(mat.elastic.youngs_modulus, mat.elastic.poisson_ratio, None),
+        effective_modulus: fvpm::contact::hertz::effective_modulus(
+            mat.elastic.youngs_modulus,
+            mat.elastic.poisson_ratio,
+            None,
+        ),
         friction: mu,
         slip_regularisation: 0.01,
     }

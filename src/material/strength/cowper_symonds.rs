@@ -72,8 +72,7 @@ impl FlowStress for CowperSymonds {
     /// `σ_y = (A + B ε̄ᵖⁿ)(1 + (ε̄̇ᵖ/R)^{1/p})` (Pa).
     #[inline]
     fn flow_stress(&self, eqps: f64, eqps_rate: f64) -> f64 {
-        power_law_hardening(self.a, self.b, self.n, eqps)
-            * cowper_symonds_rate_factor(eqps_rate, self.r, self.p)
+        power_law_hardening(self.a, self.b, self.n, eqps) * cowper_symonds_rate_factor(eqps_rate, self.r, self.p)
     }
 
     /// `dσ_y/dΔ = σ₀'(ε+Δ) f(Δ/Δt) + σ₀(ε+Δ) f'(Δ/Δt)/Δt` (Pa), both factors guarded.
@@ -81,8 +80,7 @@ impl FlowStress for CowperSymonds {
     fn flow_stress_slope(&self, eqps: f64, d_eqps: f64, dt: f64) -> f64 {
         let e = eqps + d_eqps;
         let rate = d_eqps / dt;
-        power_law_hardening_slope(self.b, self.n, e)
-            * cowper_symonds_rate_factor(rate, self.r, self.p)
+        power_law_hardening_slope(self.b, self.n, e) * cowper_symonds_rate_factor(rate, self.r, self.p)
             + power_law_hardening(self.a, self.b, self.n, e)
                 * cowper_symonds_rate_factor_derivative(rate, self.r, self.p)
                 / dt
@@ -94,14 +92,7 @@ mod tests {
     use super::*;
 
     fn table2() -> CowperSymonds {
-        CowperSymonds {
-            a: 1098e6,
-            b: 1092e6,
-            n: 0.93,
-            p: 9.0,
-            r: 120.0,
-            rate: StrainRateMeasure::Plastic,
-        }
+        CowperSymonds { a: 1098e6, b: 1092e6, n: 0.93, p: 9.0, r: 120.0, rate: StrainRateMeasure::Plastic }
     }
 
     #[test]
@@ -109,10 +100,7 @@ mod tests {
         // (ε̇/R)^{1/p} at ε̇ = R is 1, at ε̇ = 120·2⁹ it is 2: exact powers, round-off only.
         for (rate, want) in [(0.0, 1.0), (120.0, 2.0), (120.0 * 512.0, 3.0), (-5.0, 1.0)] {
             let got = cowper_symonds_rate_factor(rate, 120.0, 9.0);
-            assert!(
-                (got - want).abs() <= 4.0 * f64::EPSILON * want,
-                "rate {rate}: measured {got}, expected {want}"
-            );
+            assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "rate {rate}: measured {got}, expected {want}");
         }
         let got = cowper_symonds_rate_factor(1e5, 120.0, 9.0);
         let want = 1.0 + (1e5f64 / 120.0).powf(1.0 / 9.0);
@@ -129,19 +117,13 @@ mod tests {
             let fd = (f(d + h) - f(d - h)) / (2.0 * h);
             let s = m.flow_stress_slope(e, d, dt);
             // relative truncation O((h/d)²) = 1e-10 plus round-off eps·σ/h / slope ≲ 1e-8
-            assert!(
-                ((fd - s) / s).abs() < 1e-6,
-                "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)"
-            );
+            assert!(((fd - s) / s).abs() < 1e-6, "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)");
         }
     }
 
     #[test]
     fn cowper_symonds_slope_is_finite_at_virgin_state() {
         let s = table2().flow_stress_slope(0.0, 0.0, 1e-9);
-        assert!(
-            s.is_finite() && s > 0.0,
-            "slope at Δ = 0, ε̄ᵖ = 0 must be finite and positive, got {s}"
-        );
+        assert!(s.is_finite() && s > 0.0, "slope at Δ = 0, ε̄ᵖ = 0 must be finite and positive, got {s}");
     }
 }

@@ -50,8 +50,8 @@ impl FlowStress for JohnsonCook {
     fn flow_stress_slope(&self, eqps: f64, d_eqps: f64, dt: f64) -> f64 {
         let e = eqps + d_eqps;
         let rate = d_eqps / dt;
-        let hard = power_law_hardening_slope(self.b, self.n, e)
-            * johnson_cook_rate_factor(rate, self.reference_rate, self.c);
+        let hard =
+            power_law_hardening_slope(self.b, self.n, e) * johnson_cook_rate_factor(rate, self.reference_rate, self.c);
         let rate_term = if rate > self.reference_rate && d_eqps > 0.0 {
             power_law_hardening(self.a, self.b, self.n, e) * self.c / d_eqps
         } else {
@@ -84,10 +84,7 @@ mod tests {
             let f = |x: f64| m.flow_stress(e + x, x / dt);
             let fd = (f(d + h) - f(d - h)) / (2.0 * h);
             let s = m.flow_stress_slope(e, d, dt);
-            assert!(
-                ((fd - s) / s).abs() < 1e-6,
-                "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)"
-            );
+            assert!(((fd - s) / s).abs() < 1e-6, "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)");
         }
     }
 }

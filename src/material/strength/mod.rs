@@ -110,8 +110,7 @@ mod tests {
     #[test]
     fn power_law_slope_matches_central_difference_away_from_zero() {
         let (b, n, e, h) = (1092e6, 0.93, 0.05, 1e-6);
-        let fd = (power_law_hardening(0.0, b, n, e + h) - power_law_hardening(0.0, b, n, e - h))
-            / (2.0 * h);
+        let fd = (power_law_hardening(0.0, b, n, e + h) - power_law_hardening(0.0, b, n, e - h)) / (2.0 * h);
         let s = power_law_hardening_slope(b, n, e);
         // Central-difference truncation error ≈ |σ'''| h²/6 = B n (1−n)(2−n) e^{n−3} h²/6 ≈ 2e-2 Pa;
         // round-off ≈ eps · σ / h ≈ 2.2e-16 · 7e7 / 1e-6 ≈ 2e-2 Pa. Bound 1 Pa.

@@ -1,0 +1,79 @@
+//! Progress on stderr: a self-updating line on a terminal, periodic log lines otherwise.
+
+use crate::io::summary::ImpactRecord;
+use std::io::{IsTerminal, Write};
+use std::time::Instant;
+
+/// Progress reporter of a run.
+pub struct Progress {
+    verbosity: i8,
+    total: usize,
+    tty: bool,
+    last: Instant,
+    started: Instant,
+}
+
+impl Progress {
+    /// New reporter for `total` impacts (`verbosity < 0`: silent).
+    pub fn new(verbosity: i8, total: usize) -> Self {
+        Progress {
+            verbosity,
+            total,
+            tty: std::io::stderr().is_terminal(),
+            last: Instant::now(),
+            started: Instant::now(),
+        }
+    }
+
+    /// Called after every step; prints at most every 0.5 s (terminal) or 10 s (log).
+    pub fn tick(&mut self, done: usize, steps: u64, wall: f64, session_steps: u64) {
+        if self.verbosity < 0 {
+            return;
+        }
+        let every = if self.tty { 0.5 } else { 10.0 };
+        if self.last.elapsed().as_secs_f64() < every {
+            return;
+        }
+        self.last = Instant::now();
+        let rate = session_steps as f64 / wall.max(1e-9);
+        let per_impact = self.started.elapsed().as_secs_f64() / (done as f64 + 0.5);
+        let eta = per_impact * (self.total.saturating_sub(done)) as f64;
+        let line = format!("impact {}/{} | step {steps} | {rate:.0} steps/s | ETA {eta:.0} s", done + 1, self.total);
+        let mut e = std::io::stderr();
+        if self.tty {
+            let _ = write!(e, "\r{line}   ");
+        } else {
+            let _ = writeln!(e, "{line}");
+        }
+    }
+
+    /// Called when an impact finishes.
+    pub fn impact_done(&mut self, rec: Option<&ImpactRecord>) {
+        if self.verbosity < 0 {
+            return;
+        }
+        if let Some(r) = rec {
+            let mut e = std::io::stderr();
+            if self.tty {
+                let _ = write!(e, "\r");
+            }
+            let _ = writeln!(
+                e,
+                "impact {}/{} done: contact {:.1} ns, F_max {:.3} N, e = {:.3}, eroded {:.3e} kg",
+                r.index + 1,
+                self.total,
+                r.contact_time_s * 1e9,
+                r.max_normal_force_n,
+                r.restitution,
+                r.eroded_mass_kg
+            );
+        }
+    }
+
+    /// Called at the end of the run.
+    pub fn finish(&mut self) {
+        if self.verbosity >= 0 && self.tty {
+            let _ = writeln!(std::io::stderr());
+        }
+    }
+}

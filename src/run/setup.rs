@@ -1,0 +1,169 @@
+//! From a resolved case to a ready [`Simulation`]: material lookup, target, solver, output
+//! folder, or the state of `checkpoint.h5` for `--resume`.
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
+use super::{fresh_state, impacts, OutputFiles, RunState, Simulation};
+use crate::case::ResolvedCase;
+use crate::contact::{hertz, ContactParams};
+use crate::error::{FvpmError, InputError};
+use crate::material::{library, Material, ModelName};
+use crate::particles::lattice::TargetSpec;
+use crate::solver::{Solver, SolverParams, World};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// The target generator's input from the case.
+pub fn target_spec(case: &ResolvedCase) -> TargetSpec {
+    let t = &case.target;
+    TargetSpec {
+        finest_spacing: t.finest_spacing,
+        levels: t.levels,
+        kappa: t.kappa,
+        fine_width: t.fine_width,
+        fine_depth: t.fine_depth,
+        buffer_layers: t.buffer_layers,
+        fixed_layers: t.fixed_layers,
+        damping_layers: t.damping_layers,
+    }
+}
+
+/// Model enum from the case's model name.
+pub fn model_of(case: &ResolvedCase, file: &str) -> Result<ModelName, InputError> {
+    ModelName::ALL
+        .iter()
+        .copied()
+        .find(|m| m.as_str() == case.model_name())
+        .ok_or_else(|| InputError::new(file, "target.model", format!("unknown model {:?}", case.model_name())))
+}
+
+/// Loads the case's material: `materials/<stem>.toml` next to the case (its folder or its
+/// parent), then `./materials/`, then the copy built into the binary.
+pub fn load_material(case: &ResolvedCase, case_path: Option<&Path>, file: &str) -> Result<Material, InputError> {
+    let model = model_of(case, file)?;
+    let stem = &case.target.material;
+    let name = format!("{stem}.toml");
+    let mut dirs: Vec<PathBuf> = Vec::new();
+    if let Some(p) = case_path.and_then(|p| p.parent()) {
+        dirs.push(p.join("materials"));
+        if let Some(pp) = p.parent() {
+            dirs.push(pp.join("materials"));
+        }
+    }
+    dirs.push(PathBuf::from("materials"));
+    for d in dirs {
+        let f = d.join(&name);
+        if f.is_file() {
+            return library::load_material(&f, model, &case.material);
+        }
+    }
+    match library::embedded_material(stem) {
+        Some(text) => library::load_material_str(text, &name, model, &case.material),
+        None => Err(InputError::new(
+            file,
+            "target.material",
+            format!("no material file {name} found (looked in materials/ next to the case and in ./materials)"),
+        )),
+    }
+}
+
+/// Solver parameters from the case (absorbing-layer rate: `c_L / band` when not given).
+pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
+    let spec = target_spec(case);
+    let b = spec.boxes();
+    let coarse = b.spacing.last().copied().unwrap_or(case.target.finest_spacing);
+    let band = case.target.damping_layers as f64 * coarse;
+    let boundary = if case.target.damping_rate > 0.0 {
+        case.target.damping_rate
+    } else if band > 0.0 {
+        mat.longitudinal_wave_speed() / band
+    } else {
+        0.0
+    };
+    SolverParams { cfl: case.numerics.cfl, boundary_damping: boundary, ..Default::default() }
+}
+
+/// Relaxation damping (1/s): given, or twice the angular frequency of the block's lowest
+/// thickness mode, `2 · π c_L /(2 H)` (critical damping of that mode).
+pub fn relaxation_damping(case: &ResolvedCase, mat: &Material) -> f64 {
+    if case.numerics.relaxation_damping > 0.0 {
+        return case.numerics.relaxation_damping;
+    }
+    let b = target_spec(case).boxes();
+    let depth = b.depth.last().copied().unwrap_or(case.target.fine_depth);
+    2.0 * std::f64::consts::PI * mat.longitudinal_wave_speed() / (2.0 * depth)
+}
+
+/// Contact parameters: E* from the target and the erodent (rigid: 1/E_s = 0); friction
+/// regularised below 10⁻³ of the impact speed.
+pub fn contact_params(case: &ResolvedCase, mat: &Material) -> ContactParams {
+    let e = &case.erodent;
+    let erodent = if e.rigid { None } else { Some((e.youngs_modulus, e.poisson_ratio)) };
+    ContactParams {
+        penalty_factor: case.numerics.penalty_factor,
+        effective_modulus: hertz::effective_modulus(mat.elastic.youngs_modulus, mat.elastic.poisson_ratio, erodent),
+        friction: e.friction,
+        slip_regularisation: 1e-3 * e.velocity,
+    }
+}
+
+/// Builds the simulation (fresh, or resumed from `out_dir/checkpoint.h5`).
+pub fn prepare(
+    case: ResolvedCase,
+    case_label: &str,
+    case_path: Option<&Path>,
+    out_dir: &Path,
+    resume: bool,
+    verbosity: i8,
+) -> Result<Simulation, FvpmError> {
+    let mat = load_material(&case, case_path, case_label)?;
+    let out_err =
+        |e: std::io::Error| InputError::new(out_dir.display().to_string(), "--out", format!("cannot be written: {e}"));
+    std::fs::create_dir_all(out_dir).map_err(out_err)?;
+    let probe = out_dir.join(".fvpm-write-test");
+    std::fs::write(&probe, b"").map_err(out_err)?;
+    let _ = std::fs::remove_file(&probe);
+    let out = OutputFiles { dir: out_dir.to_path_buf() };
+    let params = solver_params(&case, &mat);
+    let contact = contact_params(&case, &mat);
+    let relax = relaxation_damping(&case, &mat);
+    let state = if resume {
+        let ck = out.checkpoint();
+        let bad = |reason: String| FvpmError::Input(InputError::new(ck.display().to_string(), "--resume", reason));
+        let (particles, json) = crate::io::checkpoint::read_checkpoint(&ck).map_err(|e| bad(e.to_string()))?;
+        let mut st: RunState = serde_json::from_str(&json).map_err(|e| bad(format!("not an fvpm run state: {e}")))?;
+        if !super::check_state_format(&st) {
+            return Err(bad(format!("unknown state format {:?}", st.format)));
+        }
+        if particles.len() != st.world.acceleration.len() {
+            return Err(bad("particle count and state disagree".into()));
+        }
+        st.world.particles = particles;
+        st
+    } else {
+        let world = World { particles: target_spec(&case).build(), ..Default::default() };
+        fresh_state(world)
+    };
+    let mut state = state;
+    let solver = Solver::new(params, mat, contact, &mut state.world);
+    let text = case.to_toml_string()?;
+    crate::io::atomic::write_atomic(&out_dir.join("case.toml"), text.as_bytes())?;
+    let points = impacts::impact_points(case.erodent.seed, case.erodent.impacts as usize, case.erodent.spot_diameter);
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let _ = signal_hook::flag::register(sig, Arc::clone(&stop));
+    }
+    Ok(Simulation {
+        case,
+        case_label: case_label.to_owned(),
+        solver,
+        state,
+        points,
+        out,
+        relax_damping: relax,
+        threads: rayon::current_num_threads(),
+        stop,
+        verbosity,
+        max_steps: None,
+    })
+}
