@@ -304,7 +304,10 @@ pub struct Numerics {
     pub cfl: f64,
     /// Steps between frames of `fields.vtkhdf`; 0 = one frame at the end of each impact [0].
     pub output_interval: u64,
-    /// Multiplier k_p ≥ 1 of the Hertz-based penalty stiffness [1.0].
+    /// Multiplier k_p ≥ 1 of the Hertz-based penalty stiffness [100]. Large enough that the
+    /// per-particle penalty overlap is a small fraction of the indentation (the target's own
+    /// deformation carries the compliance; `max_penalty_overlap_m` in impacts.csv shows it);
+    /// with k_p = 1 the penalty alone would absorb about half the Hertz indentation.
     pub penalty_factor: f64,
     /// Time-out of one impact, s, > 0 [1.0e-6].
     pub max_impact_time: f64,
@@ -313,7 +316,8 @@ pub struct Numerics {
     /// Velocity damping rate during relaxation, 1/s, ≥ 0; 0 = automatic [0.0].
     pub relaxation_damping: f64,
     /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
-    /// particle's interaction vectors; 0 = re-evaluate every step [0.0].
+    /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
+    /// the measured error against exact every-step geometry.
     pub geometry_tolerance: f64,
     /// Worker threads of the solver's pool; 0 = all cores [0].
     pub threads: usize,
@@ -324,11 +328,11 @@ impl Default for Numerics {
         Numerics {
             cfl: 0.3,
             output_interval: 0,
-            penalty_factor: 1.0,
+            penalty_factor: 100.0,
             max_impact_time: 1.0e-6,
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,
-            geometry_tolerance: 0.0,
+            geometry_tolerance: 0.002,
             threads: 0,
         }
     }

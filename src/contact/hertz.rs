@@ -59,10 +59,10 @@ mod tests {
     /// leapfrog: contact time `t_c = 2.94 δ_max/v` (Johnson) and `δ_max` from energy balance.
     #[test]
     fn hertz_law_one_dof_contact_time_matches_closed_form() {
-        let e_star = 132.758e9; // rigid sphere on Ti-6Al-4V (values.txt)
-        let r = 50e-6;
-        let m = 1.623156e-9;
-        let v0 = 1.0;
+        let e_star: f64 = 132.758e9; // rigid sphere on Ti-6Al-4V (values.txt)
+        let r: f64 = 50e-6;
+        let m: f64 = 1.623156e-9;
+        let v0: f64 = 1.0;
         let dmax = (15.0 * m * v0 * v0 / (16.0 * e_star * r.sqrt())).powf(0.4);
         let tc = 2.87 * (m * m / (r * e_star * e_star * v0)).powf(0.2);
         let dt = tc / 20000.0;

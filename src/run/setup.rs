@@ -80,7 +80,12 @@ pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
     } else {
         0.0
     };
-    SolverParams { cfl: case.numerics.cfl, boundary_damping: boundary, ..Default::default() }
+    SolverParams {
+        cfl: case.numerics.cfl,
+        boundary_damping: boundary,
+        geometry_tolerance: case.numerics.geometry_tolerance,
+        ..Default::default()
+    }
 }
 
 /// Relaxation damping (1/s): given, or twice the angular frequency of the block's lowest

@@ -47,6 +47,11 @@ pub struct SolverParams {
     pub boundary_damping: f64,
     /// Mass-proportional damping everywhere (1/s), used in the relaxation phase. Default 0.
     pub global_damping: f64,
+    /// Geometry amortisation: a sphere's interaction vectors are re-evaluated only when some
+    /// neighbour has moved relative to it by more than `geometry_tolerance · Δxᵢ` since its last
+    /// evaluation; volumes then follow the exact `dVᵢ/dt` of the current Γ (a discrete GCL).
+    /// 0 = exact geometry every step (the reference). Default 0.
+    pub geometry_tolerance: f64,
 }
 
 impl Default for SolverParams {
@@ -60,6 +65,7 @@ impl Default for SolverParams {
             gravity: Vec3::new(0.0, 0.0, -9.81),
             boundary_damping: 0.0,
             global_damping: 0.0,
+            geometry_tolerance: 0.0,
         }
     }
 }
@@ -222,8 +228,26 @@ pub struct Solver {
     /// Half-width of the allowed domain (m): a particle beyond it stops the run.
     pub domain_radius: f64,
     ws: Workspace,
+    amort: Amortisation,
     c_long: f64,
     c_shear: f64,
+}
+
+/// State of the geometry amortisation (see [`SolverParams::geometry_tolerance`]).
+#[derive(Debug, Default)]
+struct Amortisation {
+    /// Relative position xₖ − xⱼ per slot at sphere j's last evaluation.
+    rel_ref: Vec<Vec3>,
+    prev: crate::neighbours::NeighbourCsr,
+    prev_gamma: Vec<Vec3>,
+    prev_scalar: Vec<f64>,
+    prev_rel: Vec<Vec3>,
+    mask: Vec<bool>,
+    rate: Vec<f64>,
+    valid: bool,
+    /// Sphere evaluations so far and particle-steps so far (the amortisation ratio).
+    evaluated: u64,
+    offered: u64,
 }
 
 impl Solver {
@@ -244,6 +268,7 @@ impl Solver {
             weights: vec![1.0; world.particles.len()],
             domain_radius: 10.0 * extent.max(1e-9),
             ws: Workspace::default(),
+            amort: Amortisation::default(),
             c_long,
             c_shear,
         };
@@ -262,17 +287,104 @@ impl Solver {
         s
     }
 
-    /// Neighbours, geometry and volumes for the current positions.
+    /// Neighbours, exact geometry and exact volumes for the current positions (every sphere).
     pub fn refresh_geometry(&mut self, world: &mut World) -> bool {
+        self.refresh(world, None)
+    }
+
+    /// Fraction of sphere evaluations actually done (1 without amortisation).
+    pub fn geometry_evaluation_ratio(&self) -> f64 {
+        if self.amort.offered == 0 {
+            1.0
+        } else {
+            self.amort.evaluated as f64 / self.amort.offered as f64
+        }
+    }
+
+    /// Geometry update of a step of size `dt` (amortised when `geometry_tolerance > 0`).
+    fn refresh(&mut self, world: &mut World, step_dt: Option<f64>) -> bool {
         let p = &mut world.particles;
-        if self.weights.len() != p.len() {
-            self.weights.resize(p.len(), 1.0);
+        let n = p.len();
+        if self.weights.len() != n {
+            self.weights.resize(n, 1.0);
             self.neighbours.invalidate();
+            self.amort.valid = false;
         }
         let kind = self.neighbours.update(&p.position, &p.support_radius);
         let nb = self.neighbours.exact();
-        self.geometry.compute(&p.position, &p.support_radius, &self.weights, nb, None);
-        self.geometry.volumes_into(&p.position, &p.support_radius, nb, &mut p.volume);
+        let tol = self.params.geometry_tolerance;
+        let am = &mut self.amort;
+        am.offered += n as u64;
+        let amortised = tol > 0.0 && am.valid && step_dt.is_some();
+        if !amortised {
+            self.geometry.compute(&p.position, &p.support_radius, &self.weights, nb, None);
+            self.geometry.volumes_into(&p.position, &p.support_radius, nb, &mut p.volume);
+            am.evaluated += n as u64;
+            if tol > 0.0 {
+                am.rel_ref.resize(nb.index.len(), Vec3::zeros());
+                for j in 0..n {
+                    for s in nb.range(j) {
+                        am.rel_ref[s] = p.position[nb.index[s] as usize] - p.position[j];
+                    }
+                }
+                am.prev.clone_from(nb);
+                am.valid = true;
+            }
+            return kind == crate::neighbours::RebuildKind::Rebuilt;
+        }
+        let x = &p.position;
+        am.mask.resize(n, false);
+        let same = am.prev.ptr == nb.ptr && am.prev.index == nb.index;
+        if !same {
+            // Carry the values of rows whose neighbour set is unchanged into the new slots.
+            std::mem::swap(&mut am.prev_gamma, &mut self.geometry.gamma_on);
+            std::mem::swap(&mut am.prev_scalar, &mut self.geometry.scalar_on);
+            std::mem::swap(&mut am.prev_rel, &mut am.rel_ref);
+            self.geometry.gamma_on.resize(nb.index.len(), Vec3::zeros());
+            self.geometry.scalar_on.resize(nb.index.len(), 0.0);
+            am.rel_ref.resize(nb.index.len(), Vec3::zeros());
+            for j in 0..n {
+                let new = nb.range(j);
+                let old = am.prev.range(j);
+                if nb.index[new.clone()] == am.prev.index[old.clone()] {
+                    for (sn, so) in new.zip(old) {
+                        self.geometry.gamma_on[sn] = am.prev_gamma[so];
+                        self.geometry.scalar_on[sn] = am.prev_scalar[so];
+                        am.rel_ref[sn] = am.prev_rel[so];
+                    }
+                    am.mask[j] = false;
+                } else {
+                    am.mask[j] = true;
+                }
+            }
+            am.prev.clone_from(nb);
+        } else {
+            am.mask.iter_mut().for_each(|m| *m = false);
+        }
+        {
+            let rel = &am.rel_ref;
+            let spacing = &p.spacing;
+            am.mask.par_iter_mut().enumerate().for_each(|(j, m)| {
+                if *m {
+                    return;
+                }
+                let lim = tol * spacing[j];
+                *m = nb.range(j).any(|s| (x[nb.index[s] as usize] - x[j] - rel[s]).norm() > lim);
+            });
+        }
+        self.geometry.compute(x, &p.support_radius, &self.weights, nb, Some(&am.mask));
+        for j in 0..n {
+            if am.mask[j] {
+                am.evaluated += 1;
+                for s in nb.range(j) {
+                    am.rel_ref[s] = x[nb.index[s] as usize] - x[j];
+                }
+            }
+        }
+        // Volumes follow the exact rate of the current interaction vectors.
+        let dt = step_dt.unwrap_or(0.0);
+        self.geometry.volume_rate_into(&p.velocity, nb, &mut am.rate);
+        p.volume.par_iter_mut().zip(am.rate.par_iter()).for_each(|(v, r)| *v += dt * r);
         kind == crate::neighbours::RebuildKind::Rebuilt
     }
 
@@ -309,7 +421,7 @@ impl Solver {
             }
         }
         // 3. Geometry at x_{n+1}.
-        info.rebuilt = self.refresh_geometry(world);
+        info.rebuilt = self.refresh(world, Some(dt));
         let time = world.time + dt;
         // 4. Kinematics and constitutive update.
         let p = &mut world.particles;
