@@ -11,11 +11,58 @@ use crate::error::FvpmError;
 /// Runs `fvpm check`: loads and validates the case and prints the report on stdout.
 pub(crate) fn check_command(args: &CheckArgs) -> Result<(), FvpmError> {
     let resolved = case::load_case(&args.case)?;
+    let label = args.case.display().to_string();
+    // The material (with the case's overrides) must load: its errors are input errors too.
+    let mat = crate::run::setup::load_material(&resolved, Some(&args.case), &label)?;
+    let spec = crate::run::setup::target_spec(&resolved);
     if args.geometry {
-        return Err(FvpmError::Run("geometry report not merged".to_owned()));
+        let r = crate::diagnostics::geometry_report(&spec);
+        if args.json {
+            let j = serde_json::to_string(&r).map_err(|e| FvpmError::Run(e.to_string()))?;
+            println!("{j}");
+        } else {
+            println!("particles {}", r.particles);
+            println!("pairs {}", r.pairs);
+            println!("max closure residual {:e} (|sum_j beta_ij + beta_b_i| / sum_j |beta_ij|)", r.max_closure_residual);
+            println!("interior particles with a boundary vector (coverage holes) {}", r.interior_holes);
+            println!(
+                "sum V_i {:e} m3, target (union of supports) {:e} m3, relative difference {:e}; block of cells {:e} m3",
+                r.volume_sum_m3,
+                r.target_volume_m3,
+                (r.volume_sum_m3 - r.target_volume_m3) / r.target_volume_m3,
+                r.block_volume_m3
+            );
+            println!("geometry {:.1} us per particle ({:.0} arcs per sphere, {} threads)", r.geometry_us_per_particle, r.mean_arcs, rayon::current_num_threads());
+        }
+        return Ok(());
     }
-    print!("{}", report(&resolved, &args.case.display().to_string())?);
+    print!("{}", report(&resolved, &label)?);
+    for line in material_lines(&resolved, &mat, &spec) {
+        println!("# {line}");
+    }
     Ok(())
+}
+
+/// Report lines that need the material and the lattice: exact particle counts, Δt and the
+/// expected steps per impact.
+fn material_lines(case: &ResolvedCase, mat: &crate::material::Material, spec: &crate::particles::lattice::TargetSpec) -> Vec<String> {
+    let counts = spec.count_per_level();
+    let total: usize = counts.iter().sum();
+    let c_l = mat.longitudinal_wave_speed();
+    let dt = case.numerics.cfl * case.target.finest_spacing / (c_l + case.erodent.velocity);
+    // Approach over the start gap, a contact time of the order of the elastic Hertz estimate
+    // 2.87 (m²/(R E*² v))^{1/5}, and the relaxation phase.
+    let m = case.erodent_mass();
+    let r = 0.5 * case.erodent.diameter;
+    let e_star = crate::run::setup::contact_params(case, mat).effective_modulus;
+    let vn = case.erodent.velocity * case.erodent.angle_deg.to_radians().sin();
+    let tc = 2.87 * (m * m / (r * e_star * e_star * vn)).powf(0.2);
+    let t_imp = case.erodent.start_gap / vn + tc + case.numerics.relaxation_time;
+    vec![
+        format!("particles per level (exact) {counts:?}, total {total}"),
+        format!("c_L = {c_l:.1} m/s; acoustic time step {dt:.3e} s (cfl {})", case.numerics.cfl),
+        format!("expected steps per impact ≈ {:.0} (approach + Hertz contact {tc:.3e} s + relaxation)", t_imp / dt),
+    ]
 }
 
 /// The full `check` report: resolved TOML, then the summary lines as `# ` comments.

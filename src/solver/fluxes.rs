@@ -6,9 +6,9 @@
 //! `σ = s − p I`, `Z_p = ρ̄ c_L`, `Z_s = ρ̄ c_S`.
 //!
 //! `Δu` is the jump of the linearly reconstructed velocities at the pair midpoint,
-//! `Δu_rec = (uⱼ − uᵢ) − ½(L̃ᵢ + L̃ⱼ)(xⱼ − xᵢ)`, used per component only when it has the sign of
-//! the raw jump and is smaller (a minmod-type limiter); otherwise the raw jump is used. Linear
-//! fields are therefore not dissipated, odd–even modes (whose discrete gradient vanishes) are.
+//! `Δu_rec = (uⱼ − uᵢ) − ½(L̃ᵢ + L̃ⱼ)(xⱼ − xᵢ)`, used per component where it is smaller in
+//! magnitude than the raw jump; otherwise the raw jump is used. Linear fields are therefore not
+//! dissipated, odd–even modes (whose discrete gradient vanishes) are.
 //!
 //! Pass A evaluates each unique pair once (in the slot of its lower index); pass B gathers
 //! `+F` or `−F` per particle in CSR order. The same float is added and subtracted, so momentum
@@ -42,16 +42,14 @@ pub struct FluxInput<'a> {
     pub reconstruct: bool,
 }
 
+/// Limited jump: the reconstructed jump where it is smaller than the raw one (smooth fields,
+/// where it is O(Δx²) of either sign), the raw first-order jump where reconstruction would make
+/// it larger (under-resolved or odd–even content).
 #[inline]
 fn limited(raw: f64, rec: f64) -> f64 {
-    if raw * rec > 0.0 && rec.abs() < raw.abs() {
+    if rec.abs() <= raw.abs() {
         rec
-    } else if raw * rec > 0.0 {
-        raw
-    } else if raw == 0.0 {
-        0.0
     } else {
-        // Reconstruction overshoots (opposite sign): fall back to the first-order jump.
         raw
     }
 }

@@ -52,6 +52,9 @@ pub struct SolverParams {
     /// evaluation; volumes then follow the exact `dVᵢ/dt` of the current Γ (a discrete GCL).
     /// 0 = exact geometry every step (the reference). Default 0.
     pub geometry_tolerance: f64,
+    /// Component mask on the particle velocities (1 = free, 0 = held at zero): (0,1,1)-type
+    /// masks give plane or uniaxial-strain kinematics for verification. Default (1, 1, 1).
+    pub velocity_constraint: Vec3,
 }
 
 impl Default for SolverParams {
@@ -66,6 +69,7 @@ impl Default for SolverParams {
             boundary_damping: 0.0,
             global_damping: 0.0,
             geometry_tolerance: 0.0,
+            velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
         }
     }
 }
@@ -566,12 +570,13 @@ impl Solver {
             let acc = &mut world.acceleration;
             acc.resize(n, Vec3::zeros());
             let force = &self.ws.force;
+            let mask = self.params.velocity_constraint;
             acc.par_iter_mut().zip(p.velocity.par_iter_mut()).enumerate().for_each(|(i, (a, v))| {
                 if p.fixed[i] {
                     *a = Vec3::zeros();
                     *v = Vec3::zeros();
                 } else {
-                    *a = force[i] / p.mass[i];
+                    *a = (force[i] / p.mass[i]).component_mul(&mask);
                     *v += *a * (0.5 * dt);
                 }
             });

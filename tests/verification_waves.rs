@@ -1,0 +1,165 @@
+//! Elastic waves: longitudinal (uniaxial-strain) wave speed, dissipation vs resolution, and the
+//! damping of odd–even modes by the Riemann flux.
+mod common;
+use common::*;
+use fvpm::material::ModelName;
+use fvpm::math::{SymTensor3, Vec3};
+use fvpm::solver::{Solver, SolverParams};
+
+/// A wave packet of wavelength `ppw`·Δx travelling +x along an `nyz`×`nyz` column whose lateral
+/// velocity is held at zero (uniaxial strain), with the production geometry amortisation.
+/// Returns (speed of the kinetic-energy centroid of the central core, c_L, energy lost).
+///
+/// Free-surface particles see a moment matrix with M_xx < 1 (their bulging supports hold mass
+/// that the uncorrected momentum flux under-weights), which slows waves along the surface; the
+/// core of a 7×7 column is interior (M = I) and carries the bulk wave.
+fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
+    let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
+    let dx = 5.0e-6;
+    let lambda = ppw * dx;
+    let width = 1.2 * lambda;
+    let nx = ((6.0 * width + travel_wavelengths * lambda) / dx).ceil() as usize;
+    let mut p = block(nx, nyz, nyz, dx);
+    let c = (mat.elastic.p_wave_modulus() / mat.density0).sqrt();
+    let x0 = 3.0 * width;
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let amp = 1.0e-4 * dx; // displacement amplitude: strain ~ 1e-4·2π/ppw
+    let xi = |x: f64| amp * (k * (x - x0)).sin() * (-((x - x0) / width).powi(2)).exp();
+    let dxi = |x: f64| (xi(x + 1e-3 * dx) - xi(x - 1e-3 * dx)) / (2e-3 * dx);
+    let g = mat.shear_modulus();
+    for i in 0..p.len() {
+        let x = p.position[i].x;
+        let e = dxi(x);
+        p.position[i].x += xi(x);
+        p.velocity[i] = Vec3::new(-c * e, 0.0, 0.0);
+        p.stress_dev[i] = SymTensor3([e, 0.0, 0.0, 0.0, 0.0, 0.0]).dev().scale(2.0 * g);
+    }
+    let params = SolverParams {
+        gravity: Vec3::zeros(),
+        velocity_constraint: Vec3::new(1.0, 0.0, 0.0),
+        geometry_tolerance: std::env::var("GTOL").ok().and_then(|v| v.parse().ok()).unwrap_or(0.002),
+        ..Default::default()
+    };
+    let cc = contact_for(&mat, 1.0, 0.0);
+    // Masses from the undisplaced lattice: ρ₀ V of the reference configuration.
+    let mut p_ref = p.clone();
+    for i in 0..p.len() {
+        p_ref.position[i].x -= xi(p_ref.position[i].x);
+    }
+    let (w_ref, _) = setup(p_ref, mat.clone(), params.clone(), cc);
+    let (mut w, mut s) = setup(p, mat, params, cc);
+    w.particles.mass.clone_from(&w_ref.particles.mass);
+    w.initial_mass = w.particles.total_mass();
+    let mid = (nyz as f64 - 1.0) * 0.5 * dx;
+    let centroid = |w: &fvpm::solver::World| {
+        let p = &w.particles;
+        let (mut a, mut b) = (0.0, 0.0);
+        for i in 0..p.len() {
+            if (p.position[i].y - mid).abs() > 1.01 * dx || (p.position[i].z - mid).abs() > 1.01 * dx {
+                continue;
+            }
+            let e = p.mass[i] * p.velocity[i].x.powi(2);
+            a += e * p.position[i].x;
+            b += e;
+        }
+        (a / b, b)
+    };
+    // Let the start-up transient settle for one period, then measure.
+    let period = lambda / c;
+    while w.time < period {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+    }
+    // Carrier phase of the core velocity, A(t) = Σ u_x e^{−ikx}: u ∝ sin(k(x − ct)) gives
+    // arg A = −k c t + const, so the phase speed is −(d arg A/dt)/k.
+    let phase = |w: &fvpm::solver::World| {
+        let p = &w.particles;
+        let (mut re, mut im) = (0.0, 0.0);
+        for i in 0..p.len() {
+            if (p.position[i].y - mid).abs() > 1.01 * dx || (p.position[i].z - mid).abs() > 1.01 * dx {
+                continue;
+            }
+            let (sn, cs) = (k * p.position[i].x).sin_cos();
+            re += p.velocity[i].x * cs;
+            im -= p.velocity[i].x * sn;
+        }
+        im.atan2(re)
+    };
+    let t1 = w.time;
+    let e1 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
+    let (mut last, mut unwrapped) = (phase(&w), 0.0);
+    let phi1 = last;
+    let _ = centroid;
+    while w.time < t1 + travel_wavelengths * period {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+        let ph = phase(&w);
+        let mut d = ph - last;
+        while d > std::f64::consts::PI {
+            d -= 2.0 * std::f64::consts::PI;
+        }
+        while d < -std::f64::consts::PI {
+            d += 2.0 * std::f64::consts::PI;
+        }
+        unwrapped += d;
+        last = ph;
+    }
+    let _ = phi1;
+    let t2 = w.time;
+    let e2 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
+    (-unwrapped / (k * (t2 - t1)), c, (e1 - e2) / e1)
+}
+
+#[test]
+fn elastic_plane_wave_travels_at_longitudinal_speed_and_dissipation_falls_with_resolution() {
+    // Phase speed at 20 and 40 particles per wavelength in the 7×7 column's interior core.
+    let nyz: usize = std::env::var("NYZ").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
+    let (v20, c, _) = packet(20.0, 1.0, nyz);
+    let (v40, _, _) = packet(40.0, 1.0, nyz);
+    let (e20, e40) = ((v20 - c) / c, (v40 - c) / c);
+    let order = (e20 / e40).log2();
+    eprintln!("phase speed: 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}) vs c_L {c:.1}; order {order:.2}");
+    assert!(e40.abs() < 0.01, "phase speed at 40 ppw {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e40:+.4} (tolerance 1 %)");
+    assert!(order > 1.7, "phase-speed error must converge at second order: measured {order:.2}");
+    // Numerical dissipation over two wavelengths of travel at 10 and 20 ppw (3×3 column).
+    let (_, _, loss10) = packet(10.0, 2.0, 3);
+    let (_, _, loss20) = packet(20.0, 2.0, 3);
+    let dorder = (loss10 / loss20).log2();
+    eprintln!("energy lost over 2 λ: 10 ppw {loss10:.4}, 20 ppw {loss20:.4}; dissipation order {dorder:.2}");
+    assert!(loss20 > 0.0 && loss20 < loss10, "dissipation must fall with resolution: {loss10} (10 ppw) vs {loss20} (20 ppw)");
+    assert!(dorder > 1.0, "measured dissipation order {dorder:.2} ≤ 1");
+}
+
+#[test]
+fn odd_even_velocity_mode_decays() {
+    // u_x = (−1)^i on a free block: the central gradient vanishes, only the Riemann term acts.
+    let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
+    let dx = 5.0e-6;
+    let mut p = block(8, 8, 8, dx);
+    for i in 0..p.len() {
+        let ix = (p.position[i].x / dx).round() as i64;
+        p.velocity[i] = Vec3::new(if ix % 2 == 0 { 1.0 } else { -1.0 }, 0.0, 0.0);
+    }
+    let params = SolverParams { gravity: Vec3::zeros(), ..Default::default() };
+    let cc = contact_for(&mat, 1.0, 0.0);
+    let (mut w, mut s) = setup(p, mat, params, cc);
+    let mode = |w: &fvpm::solver::World| {
+        let p = &w.particles;
+        (0..p.len())
+            .map(|i| {
+                let ix = (p.position[i].x / dx).round() as i64;
+                let sg = if ix % 2 == 0 { 1.0 } else { -1.0 };
+                sg * p.velocity[i].x
+            })
+            .sum::<f64>()
+            / p.len() as f64
+    };
+    let a0 = mode(&w);
+    for _ in 0..100 {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+    }
+    let a1 = mode(&w);
+    eprintln!("odd-even amplitude {a0:.3} -> {a1:.3e} after 100 steps");
+    assert!(a1.abs() < 0.1 * a0, "odd–even mode amplitude {a1:e} after 100 steps (start {a0}): not damped by 10×");
+}
