@@ -184,9 +184,13 @@ pub struct CorrelationsArgs {
     /// Erodent density, kg/m³ [3100].
     #[arg(long, value_name = "KG_PER_M3", conflicts_with = "run")]
     pub density: Option<f64>,
-    /// A finished run's folder: evaluate the models for each recorded impact.
+    /// A finished run's folder: evaluate the models for each recorded impact (erodent from
+    /// DIR/case.toml) and write DIR/correlations.csv.
     #[arg(long, value_name = "DIR")]
     pub run: Option<PathBuf>,
+    /// Constants of the correlations (TOML) [the built-in correlations/ti64-sic.toml].
+    #[arg(long, value_name = "FILE")]
+    pub constants: Option<PathBuf>,
 }
 
 /// The program: parses `args` (the first item is the program name), runs the command, prints
