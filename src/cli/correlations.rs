@@ -78,7 +78,7 @@ fn conditions_report(v: f64, a: f64, d: f64, rho: f64, c: &Constants, label: &st
     );
     s.push_str(&format!("constants: {label}\n"));
     s.push_str(&format!(
-        "finnie transition arctan(k/6) = {:.2} deg; bitter K = {:.4} m/s, alpha0 = {}; semi-empirical theta_c = {:.2} deg; \
+        "angles and indentation: finnie transition arctan(k/6) = {:.2} deg; bitter K = {:.4} m/s, alpha0 = {}; semi-empirical theta_c = {:.2} deg; \
          dong indentation y = {:.4e} m, w = {:.4e} m\n",
         ev.finnie_transition_angle_deg,
         ev.bitter_threshold_velocity_m_per_s,
