@@ -39,8 +39,16 @@ fn broken() -> Vec<(&'static str, String, &'static str)> {
         ("negative-k", DEFAULT.replace("k = 2.0 ", "k = -2.0 "), "finnie.k"),
         ("unknown-key", DEFAULT.replace("psi = 2.0", "psi = 2.0\nspeed = 1.0"), "finnie.speed"),
         ("missing-key", DEFAULT.replace("cutting_wear_factor = 4.0e10", ""), "bitter.cutting_wear_factor"),
-        ("wrong-type", DEFAULT.replace("fatigue_exponent = 0.5", "fatigue_exponent = \"half\""), "dong.fatigue_exponent"),
-        ("exponent-above-1", DEFAULT.replace("cutting_exponent = 0.8", "cutting_exponent = 1.5"), "dong.cutting_exponent"),
+        (
+            "wrong-type",
+            DEFAULT.replace("fatigue_exponent = 0.5", "fatigue_exponent = \"half\""),
+            "dong.fatigue_exponent",
+        ),
+        (
+            "exponent-above-1",
+            DEFAULT.replace("cutting_exponent = 0.8", "cutting_exponent = 1.5"),
+            "dong.cutting_exponent",
+        ),
         ("poisson-half", DEFAULT.replacen("poisson_ratio = 0.31", "poisson_ratio = 0.5", 1), "target.poisson_ratio"),
         ("syntax", format!("{DEFAULT}\n[finnie\n"), "line "),
     ]
@@ -61,7 +69,7 @@ fn bad_constants_file_exits_2_naming_file_and_key() {
                 assert!(!line.contains('\n'), "{name}: multi-line {line:?}");
             }
         }
-        let (code, stdout, stderr) = binary(&args[1..].iter().copied().collect::<Vec<_>>());
+        let (code, stdout, stderr) = binary(&args[1..]);
         assert_eq!(code, Some(2), "{name}: binary exit code {code:?}, expected 2; stderr {stderr}");
         let lines: Vec<&str> = stderr.lines().collect();
         assert_eq!(lines.len(), 1, "{name}: expected one stderr line, got {lines:?}");
@@ -94,7 +102,9 @@ fn conditions_print_a_table_of_every_model_in_mg_per_g() {
     let (code, stdout, stderr) = binary(&["correlations", "--velocity", "55", "--angle-deg", "30"]);
     assert_eq!(code, Some(0), "exit {code:?}: {stderr}");
     for model in ["finnie", "bitter", "semi_empirical", "dong"] {
-        let line = stdout.lines().find(|l| l.split_whitespace().collect::<Vec<_>>().first() == Some(&model) && l.split_whitespace().count() == 2);
+        let line = stdout.lines().find(|l| {
+            l.split_whitespace().collect::<Vec<_>>().first() == Some(&model) && l.split_whitespace().count() == 2
+        });
         let value = line.and_then(|l| l.split_whitespace().last()).and_then(|v| v.parse::<f64>().ok());
         match value {
             Some(v) => assert!(v > 0.0 && v < 10.0, "{model}: {v} mg/g out of the plausible range"),
@@ -108,5 +118,8 @@ fn conditions_print_a_table_of_every_model_in_mg_per_g() {
     };
     let e = fvpm::correlations::finnie::erosion(55.0, 30f64.to_radians(), c.target.density, &c.finnie);
     let shown = format!("{:.4}", fvpm::correlations::kg_per_kg_to_mg_per_g(e));
-    assert!(stdout.lines().any(|l| l.starts_with("finnie ") && l.ends_with(&shown)), "expected finnie {shown} in:\n{stdout}");
+    assert!(
+        stdout.lines().any(|l| l.starts_with("finnie ") && l.ends_with(&shown)),
+        "expected finnie {shown} in:\n{stdout}"
+    );
 }

@@ -4,7 +4,9 @@
 
 use fvpm::correlations::bitter::{self, BitterParameters};
 use fvpm::correlations::dong::{self, Indentation};
-use fvpm::correlations::{contact_modulus, finnie, golden_section_max, log_log_slope, semi_empirical, sphere_mass, Constants};
+use fvpm::correlations::{
+    contact_modulus, finnie, golden_section_max, log_log_slope, semi_empirical, sphere_mass, Constants,
+};
 use std::f64::consts::FRAC_PI_2;
 
 fn constants() -> Constants {

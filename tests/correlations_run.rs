@@ -85,7 +85,11 @@ fn evaluate_run_reproduces_angle_indentation_and_per_impact_predictions() {
         let f = &c.finnie;
         let hand = m * f.c * c.target.density * v * v * finnie::angle_function(deg.to_radians(), f.k)
             / (f.psi * f.flow_pressure);
-        assert!((row.predicted_kg.finnie - hand).abs() <= 1e-9 * hand.abs().max(1e-30), "Finnie {} vs {hand}", row.predicted_kg.finnie);
+        assert!(
+            (row.predicted_kg.finnie - hand).abs() <= 1e-9 * hand.abs().max(1e-30),
+            "Finnie {} vs {hand}",
+            row.predicted_kg.finnie
+        );
         // Every model: the impact's ratio times m, with the recorded indentation for Dong.
         let ind = fvpm::correlations::dong::Indentation::from_depth(0.5 * d, y);
         let (ratios, _) = evaluate_impact(v, deg.to_radians(), d, rho, Some(ind), &c);

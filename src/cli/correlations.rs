@@ -36,7 +36,12 @@ pub(crate) fn correlations_command(args: &CorrelationsArgs) -> Result<(), FvpmEr
         Some(dir) => run_report(dir, constants, &label)?,
         None => {
             let (Some(v), Some(a)) = (args.velocity, args.angle_deg) else {
-                return Err(InputError::new("command line", "--velocity", "--velocity and --angle-deg are required without --run").into());
+                return Err(InputError::new(
+                    "command line",
+                    "--velocity",
+                    "--velocity and --angle-deg are required without --run",
+                )
+                .into());
             };
             let d = args.diameter.unwrap_or(constants.erodent.diameter);
             let rho = args.density.unwrap_or(constants.erodent.density);

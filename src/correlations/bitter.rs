@@ -215,7 +215,11 @@ mod tests {
     use super::*;
 
     fn params() -> BitterParameters {
-        let c = BitterConstants { elastic_load_limit: 1.7568e9, deformation_wear_factor: 1.5e11, cutting_wear_factor: 4e10 };
+        let c = BitterConstants {
+            elastic_load_limit: 1.7568e9,
+            deformation_wear_factor: 1.5e11,
+            cutting_wear_factor: 4e10,
+        };
         BitterParameters::new(&c, 3100.0, super::super::contact_modulus((120e9, 0.31), None))
     }
 

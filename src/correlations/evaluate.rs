@@ -12,7 +12,7 @@
 
 use super::constants::Constants;
 use super::dong::{self, Indentation};
-use super::{bitter, finnie, semi_empirical, sphere_mass, speed_and_angle};
+use super::{bitter, finnie, semi_empirical, speed_and_angle, sphere_mass};
 use crate::error::{FvpmError, InputError};
 use crate::io::atomic::write_atomic;
 use crate::io::summary::{format_f64, read_impacts_csv, IMPACTS_FILE};
@@ -282,7 +282,12 @@ pub fn run_totals(rows: &[CorrelationRow]) -> RunTotals {
         sim += r.simulated_eroded_mass_kg;
     }
     let inv = if m > 0.0 { 1.0 / m } else { 0.0 };
-    RunTotals { impacts: rows.len(), erodent_mass_kg: m, simulated_kg_per_kg: sim * inv, models_kg_per_kg: sum.scaled(inv) }
+    RunTotals {
+        impacts: rows.len(),
+        erodent_mass_kg: m,
+        simulated_kg_per_kg: sim * inv,
+        models_kg_per_kg: sum.scaled(inv),
+    }
 }
 
 /// Column names of `correlations.csv`, in order: the impact's figures, then `<model>_kg` for

@@ -82,7 +82,11 @@ impl SemiEmpiricalErosion {
 pub fn erosion(v: f64, theta: f64, target_density: f64, c: &SemiEmpiricalConstants) -> SemiEmpiricalErosion {
     let u = (v * theta.sin() - c.elastic_limit_velocity).max(0.0);
     SemiEmpiricalErosion {
-        cutting: 0.5 * c.cutting_efficiency * target_density * v * v
+        cutting: 0.5
+            * c.cutting_efficiency
+            * target_density
+            * v
+            * v
             * cutting_angle_function(theta, c.projected_area_ratio),
         deformation: target_density * u * u / (2.0 * c.deformation_wear_factor),
     }
