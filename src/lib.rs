@@ -1,6 +1,55 @@
 //! # fvpm — Finite Volume Particle Method for repeated-impact erosion
 //!
-//! (crate documentation is completed with the solver; see README.md)
+//! A meshless, Lagrangian FVPM solid-mechanics code that predicts how fast a metal target
+//! (Ti-6Al-4V by default) erodes under repeated impacts of hard spheres.
+//!
+//! ## Method in brief
+//!
+//! * **Partition of unity** (method.md §1): particle `i` has a spherical top-hat kernel
+//!   `Wᵢ = wᵢ 1[|x − xᵢ| < hᵢ]`, `ψᵢ = Wᵢ/Σₖ Wₖ`, volume `Vᵢ = ∫ψᵢ dx`; the body Ω is the union of
+//!   supports.
+//! * **Interaction vectors** (§1.2–2.2): `βᵢⱼ = Γᵢⱼ − Γⱼᵢ`,
+//!   `Γᵢⱼ = −∫_{∂Bⱼ∩Bᵢ} wᵢwⱼ/(σ⁻σ⁺) nⱼ dS`, computed exactly by the arc method
+//!   ([`geometry::interaction`]); closure `Σⱼβᵢⱼ + βᵇᵢ = 0` holds to round-off, and volumes are
+//!   exact through the scalar twin of Γ. `dVᵢ/dt = Σⱼ(Γᵢⱼ·ẋⱼ − Γⱼᵢ·ẋᵢ) + βᵇᵢ·ẋᵢ`.
+//! * **Momentum** (§3): `mᵢ u̇ᵢ = Σⱼ [½(σᵢ + σⱼ)βᵢⱼ + ½|βᵢⱼ|(Z_p Δu_n n + Z_s Δu_t)] + fᶜᵢ + mᵢg`
+//!   (central traction plus an acoustic Riemann dissipation on limited, reconstructed jumps),
+//!   `σ = s − pI`, mass constant per particle (Lagrangian), `ρᵢ = mᵢ/Vᵢ`.
+//! * **Stress** (§4): `L̃ᵢ = [(1/2Vᵢ)Σⱼ(uⱼ − uᵢ)⊗βᵢⱼ] Mᵢ⁻¹`; `p = a²(ρ − ρ₀)`,
+//!   `a² = E/(3ρ₀(1 − 2ν))`; Jaumann rate and radial return with rate-dependent yield
+//!   (linear hardening, Cowper–Symonds, Johnson–Cook) and damage `D = Σ Δε̄ᵖ/ε_f`.
+//! * **Contact** (§5): Hertz-based penalty `f = k_p (4/3)E*√R* δ^{3/2}` per particle, Coulomb
+//!   friction, rigid-body sphere dynamics; removal at `D ≥ 1` with an exact mass book (§6.3).
+//! * **Time integration** (§4.4): kick–drift–kick with one geometry evaluation per step,
+//!   `Δt = C min Δxᵢ/(c_L + |uᵢ|)` and the contact limit; the geometry of a sphere is
+//!   re-evaluated only where its neighbourhood has deformed (BENCHMARKS.md).
+//!
+//! ## Module map and dependency direction
+//!
+//! ```text
+//! math ← particles ← neighbours ← geometry ← solver ← run ← cli
+//! math ← material ──────────────────────────↗   ↑
+//! math ← contact ───────────────────────────────┘
+//! case, io, diagnostics, correlations depend on the layers below `run`;
+//! nothing below `run` depends on case/io/cli.
+//! ```
+//!
+//! | module | what lives there |
+//! | --- | --- |
+//! | [`math`] | `Vec3`, `Mat3`, [`math::SymTensor3`] (Voigt, tensor shear) |
+//! | [`par`] | disjoint-write slices and fixed-order reductions for rayon loops |
+//! | [`particles`] | struct-of-arrays particle state, target generation with refinement levels |
+//! | [`neighbours`] | variable-radius cell lists with a Verlet skin; brute-force and kd-tree oracles |
+//! | [`geometry`] | exact Γ, β, βᵇ and volumes of top-hat kernels |
+//! | [`material`] | the pure `Constitutive` trait, EOS, radial return, strength and damage models, material files |
+//! | [`contact`] | rigid spheres, Hertz penalty, friction, impact records |
+//! | [`solver`] | one time step: kinematics, fluxes, constitutive update, contact, removal |
+//! | [`run`] | the impact loop, impact sequence, steady-state detection, checkpoints |
+//! | [`case`] | case and sweep files (serde, validation) |
+//! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields, checkpoints |
+//! | [`diagnostics`] | geometry-quality report |
+//! | [`correlations`] | analytical erosion models (Finnie, Bitter, semi-empirical, Dong et al.) |
+//! | [`cli`] | the `fvpm` command line |
 #![warn(missing_docs)]
 
 pub mod case;
