@@ -11,6 +11,7 @@
 pub mod impacts;
 pub mod setup;
 pub mod steady;
+pub mod sweep_runner;
 
 use crate::case::ResolvedCase;
 use crate::contact::impact::ImpactRecorder;

@@ -1,0 +1,607 @@
+//! Running an expanded [`Sweep`]: one ordinary run folder per case under the sweep folder, a few
+//! cases at a time, resumable, and `DIR/sweep.csv` with one row per case.
+//!
+//! # Layout
+//!
+//! `DIR/<case name>/` is a normal run folder (`case.toml`, `summary.json`, `impacts.csv`,
+//! `fields.vtkhdf`, `checkpoint.h5`); `<case name>` is [`SweepCase::name`]
+//! (`target.model=johnson-cook,erodent.angle_deg=15`). `DIR/sweep.csv` ([`sweep_csv_text`]) has
+//! the columns `case`, one column per axis key (the values of that case), then
+//! [`RESULT_COLUMNS`]; rows are in the sweep's case order whatever the number of jobs. It is
+//! rebuilt from the case folders' `summary.json` and written atomically after every finished case
+//! and at the end.
+//!
+//! # Jobs and threads
+//!
+//! `jobs` cases run at the same time ([`SweepOptions::jobs`], capped at the number of cases left
+//! to run): `std::thread::scope` workers take the next case index from a shared atomic counter,
+//! and each runs its case inside its own rayon pool of `max(1, threads / jobs)` threads
+//! ([`threads_per_job`]), `threads` being the case's `numerics.threads` (0 = all cores). The
+//! case's `numerics.threads` is set to that number, so each folder's `case.toml` says what ran.
+//! The solver's results do not depend on its thread count, so `sweep.csv` is the same for any
+//! number of jobs.
+//!
+//! # Resuming
+//!
+//! Running a sweep again into the same folder continues it ([`start_mode`]): a case whose
+//! `summary.json` says `completed` is skipped (its figures go to `sweep.csv` as they are); a case
+//! that is `running` (interrupted or killed) and has a `checkpoint.h5` resumes from it; any
+//! other case (no folder, no summary, no checkpoint, or `failed`, whose last checkpoint may hold
+//! the state that blew up) starts fresh. A checkpoint that cannot be resumed (corrupt, another
+//! format) is reported and the case starts fresh. A case that fails is recorded with status
+//! `failed` and the sweep goes on with the others. SIGINT/SIGTERM interrupt the running cases at
+//! their next step boundary (each writes its checkpoint) and no further case starts.
+//!
+//! # Distribution over processes (MPI, later)
+//!
+//! Which cases a process runs is decided by one function, [`assign_cases`] (round-robin:
+//! process `rank` of `size` runs the cases `rank, rank + size, …`). This build is one process
+//! (`rank = 0`, `size = 1`, [`SweepOptions::rank`], [`SweepOptions::size`]). A later `mpi`
+//! feature only has to fill those two from the communicator: every process then runs its own
+//! cases with its own jobs, case folders never collide, and because `sweep.csv` is rebuilt from
+//! the case folders on a shared file system, rank 0 writing it after a barrier gives the whole
+//! table (rows of cases not finished anywhere read `pending`).
+#![deny(clippy::unwrap_used, clippy::expect_used)]
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
+
+use crate::case::sweep::{Sweep, SweepCase};
+use crate::case::ResolvedCase;
+use crate::error::{FvpmError, InputError};
+use crate::io::atomic::write_atomic;
+use crate::io::summary::{format_f64, read_summary, RunStatus, Summary};
+use crate::run::RunOutcome;
+
+/// File name of the sweep table inside the sweep folder.
+pub const SWEEP_CSV: &str = "sweep.csv";
+
+/// The result columns of `sweep.csv`, after `case` and the axis keys.
+pub const RESULT_COLUMNS: [&str; 9] = [
+    "erosion_rate_mg_per_g",
+    "erosion_rate_ci95_mg_per_g",
+    "steady",
+    "steady_from_impact",
+    "n_impacts",
+    "mean_plastic_work_density_at_failure_J_per_m3",
+    "mean_ultimate_stress_Pa",
+    "mean_failure_plastic_strain",
+    "status",
+];
+
+/// How to run a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOptions {
+    /// The sweep folder `DIR`; case `k` runs in `DIR/<name of case k>`.
+    pub out_dir: PathBuf,
+    /// The sweep file (names the cases in `summary.json`'s `case` field, and locates
+    /// `materials/` when the base case is inline).
+    pub sweep_path: PathBuf,
+    /// Cases run at the same time (≥ 1; 0 is taken as 1).
+    pub jobs: usize,
+    /// Verbosity of the sweep's own progress lines (−1: silent). The cases' own per-impact
+    /// lines are shown only with one job (they would interleave otherwise).
+    pub verbosity: i8,
+    /// This process's rank among `size` processes sharing the sweep (see [`assign_cases`]).
+    pub rank: usize,
+    /// Number of processes sharing the sweep (≥ 1).
+    pub size: usize,
+    /// Stop each case after this many solver steps in this session, leaving it `running` with a
+    /// checkpoint (tests of interruption and resume); `None` runs to the end.
+    pub max_steps_per_case: Option<u64>,
+}
+
+impl SweepOptions {
+    /// Options of a single-process sweep into `out_dir` with `jobs` concurrent cases.
+    pub fn new(out_dir: impl Into<PathBuf>, sweep_path: impl Into<PathBuf>, jobs: usize) -> Self {
+        SweepOptions {
+            out_dir: out_dir.into(),
+            sweep_path: sweep_path.into(),
+            jobs,
+            verbosity: 0,
+            rank: 0,
+            size: 1,
+            max_steps_per_case: None,
+        }
+    }
+}
+
+/// How a case starts, from what its folder holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StartMode {
+    /// `summary.json` says `completed`: nothing to run.
+    Skip,
+    /// `summary.json` says `running` and `checkpoint.h5` exists: continue from it.
+    Resume,
+    /// Anything else: a new run (overwrites what the folder holds).
+    Fresh,
+}
+
+/// What a case folder calls for (see the module docs, "Resuming").
+pub fn start_mode(case_dir: &Path) -> StartMode {
+    match read_summary(case_dir) {
+        Ok(s) if s.status == RunStatus::Completed => StartMode::Skip,
+        Ok(s) if s.status == RunStatus::Running && case_dir.join("checkpoint.h5").is_file() => StartMode::Resume,
+        _ => StartMode::Fresh,
+    }
+}
+
+/// What happened to one case in this invocation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CaseOutcome {
+    /// Not run by this process (another rank's case, or the sweep was interrupted first).
+    NotRun,
+    /// Already completed in an earlier invocation; skipped.
+    Skipped,
+    /// Ran (fresh or resumed) to completion.
+    Completed {
+        /// Whether it continued from a checkpoint.
+        resumed: bool,
+        /// Wall-clock seconds of this invocation's part.
+        wall_s: f64,
+    },
+    /// Stopped before completion with a checkpoint (signal or step limit).
+    Interrupted,
+    /// Failed; the reason (also in its `summary.json` when the run had started).
+    Failed(String),
+}
+
+/// The result of [`run_sweep`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepReport {
+    /// One outcome per case, in the sweep's case order.
+    pub outcomes: Vec<CaseOutcome>,
+    /// Where `sweep.csv` was written.
+    pub csv_path: PathBuf,
+    /// Whether a signal stopped the sweep.
+    pub interrupted: bool,
+}
+
+impl SweepReport {
+    /// Number of cases that failed in this invocation.
+    pub fn failed(&self) -> usize {
+        self.outcomes.iter().filter(|o| matches!(o, CaseOutcome::Failed(_))).count()
+    }
+
+    /// Names of the failed cases, in case order.
+    pub fn failed_names<'a>(&self, sweep: &'a Sweep) -> Vec<&'a str> {
+        self.outcomes
+            .iter()
+            .zip(&sweep.cases)
+            .filter(|(o, _)| matches!(o, CaseOutcome::Failed(_)))
+            .map(|(_, c)| c.name.as_str())
+            .collect()
+    }
+}
+
+/// The cases process `rank` of `size` runs: `rank, rank + size, rank + 2·size, …` below
+/// `n_cases` (round-robin, so every process gets a spread of the axes). Empty when
+/// `rank >= size`; `size = 0` is taken as 1.
+pub fn assign_cases(n_cases: usize, rank: usize, size: usize) -> Vec<usize> {
+    let size = size.max(1);
+    if rank >= size {
+        return Vec::new();
+    }
+    (rank..n_cases).step_by(size).collect()
+}
+
+/// Solver threads of each of `jobs` concurrent cases: `max(1, ⌊threads / jobs⌋)`, `threads = 0`
+/// meaning all cores.
+pub fn threads_per_job(threads: usize, jobs: usize) -> usize {
+    let total = if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads };
+    (total / jobs.max(1)).max(1)
+}
+
+/// The folder of case `case` of a sweep into `out_dir`.
+pub fn case_dir(out_dir: &Path, case: &SweepCase) -> PathBuf {
+    out_dir.join(&case.name)
+}
+
+/// Runs the cases of `sweep` that this process owns ([`assign_cases`]) into
+/// `opts.out_dir`, `opts.jobs` at a time, and writes `sweep.csv`.
+///
+/// Returns `Err` only when the sweep itself cannot go on (the sweep folder or `sweep.csv` cannot
+/// be written); a failing case is an outcome, not an error.
+pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, FvpmError> {
+    std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
+        FvpmError::Input(InputError::new(opts.out_dir.display().to_string(), "--out", format!("cannot be created: {e}")))
+    })?;
+    let n = sweep.cases.len();
+    let csv_path = opts.out_dir.join(SWEEP_CSV);
+    let mine = assign_cases(n, opts.rank, opts.size);
+
+    let mut outcomes = vec![CaseOutcome::NotRun; n];
+    let mut todo: Vec<(usize, StartMode)> = Vec::new();
+    for &k in &mine {
+        match start_mode(&case_dir(&opts.out_dir, &sweep.cases[k])) {
+            StartMode::Skip => {
+                outcomes[k] = CaseOutcome::Skipped;
+                warn_if_case_changed(sweep, k, opts);
+            }
+            mode => todo.push((k, mode)),
+        }
+    }
+    let jobs = opts.jobs.max(1).min(todo.len().max(1));
+    if opts.verbosity >= 0 {
+        eprintln!(
+            "sweep: {n} cases into {} ({} skipped as completed, {} to run, {jobs} at a time)",
+            opts.out_dir.display(),
+            outcomes.iter().filter(|o| **o == CaseOutcome::Skipped).count(),
+            todo.len()
+        );
+    }
+
+    let stop = Arc::new(AtomicBool::new(false));
+    let sig_ids: Vec<_> = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM]
+        .into_iter()
+        .filter_map(|s| signal_hook::flag::register(s, Arc::clone(&stop)).ok())
+        .collect();
+
+    let shared = Mutex::new(Shared { outcomes, csv_error: None });
+    let next = AtomicUsize::new(0);
+    let started = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| loop {
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                let t = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&(k, mode)) = todo.get(t) else { break };
+                let outcome = run_one(sweep, k, mode, jobs, opts, &stop, t + 1, todo.len());
+                let mut sh = shared.lock().unwrap_or_else(PoisonError::into_inner);
+                sh.outcomes[k] = outcome;
+                let text = sweep_csv_text(sweep, &opts.out_dir, &sh.outcomes);
+                if let Err(e) = write_atomic(&csv_path, text.as_bytes()) {
+                    sh.csv_error = Some(e.into());
+                }
+            });
+        }
+    });
+    for id in sig_ids {
+        signal_hook::low_level::unregister(id);
+    }
+
+    let sh = shared.into_inner().unwrap_or_else(PoisonError::into_inner);
+    if let Some(e) = sh.csv_error {
+        return Err(e);
+    }
+    let text = sweep_csv_text(sweep, &opts.out_dir, &sh.outcomes);
+    write_atomic(&csv_path, text.as_bytes())?;
+    let report = SweepReport { outcomes: sh.outcomes, csv_path, interrupted: stop.load(Ordering::Relaxed) };
+    if opts.verbosity >= 0 {
+        let count = |f: fn(&CaseOutcome) -> bool| report.outcomes.iter().filter(|o| f(o)).count();
+        eprintln!(
+            "sweep: done in {:.1} s: {} completed, {} skipped, {} interrupted, {} failed, {} not run; table {}",
+            started.elapsed().as_secs_f64(),
+            count(|o| matches!(o, CaseOutcome::Completed { .. })),
+            count(|o| matches!(o, CaseOutcome::Skipped)),
+            count(|o| matches!(o, CaseOutcome::Interrupted)),
+            count(|o| matches!(o, CaseOutcome::Failed(_))),
+            count(|o| matches!(o, CaseOutcome::NotRun)),
+            report.csv_path.display()
+        );
+    }
+    Ok(report)
+}
+
+/// State shared by the workers.
+struct Shared {
+    outcomes: Vec<CaseOutcome>,
+    csv_error: Option<FvpmError>,
+}
+
+/// The case as it runs in the sweep: `numerics.threads` set to the job's share.
+fn job_case(case: &ResolvedCase, jobs: usize) -> ResolvedCase {
+    let mut c = case.clone();
+    c.numerics.threads = threads_per_job(case.numerics.threads, jobs);
+    c
+}
+
+/// The label of case `k` in its `summary.json`: `<sweep file>#<case name>`.
+fn case_label(opts: &SweepOptions, case: &SweepCase) -> String {
+    format!("{}#{}", opts.sweep_path.display(), case.name)
+}
+
+/// The path given to the run for locating `materials/`: the base case file when there is one,
+/// else the sweep file.
+fn material_anchor(sweep: &Sweep, opts: &SweepOptions) -> PathBuf {
+    let base = PathBuf::from(&sweep.base_label);
+    if base.is_file() {
+        base
+    } else {
+        opts.sweep_path.clone()
+    }
+}
+
+/// Warns when a skipped case's `case.toml` no longer matches the sweep (thread count aside).
+fn warn_if_case_changed(sweep: &Sweep, k: usize, opts: &SweepOptions) {
+    if opts.verbosity < 0 {
+        return;
+    }
+    let sc = &sweep.cases[k];
+    let path = case_dir(&opts.out_dir, sc).join("case.toml");
+    let Ok(mut ran) = crate::case::load_case(&path) else { return };
+    let mut want = sc.case.clone();
+    ran.numerics.threads = 0;
+    want.numerics.threads = 0;
+    if ran != want {
+        eprintln!(
+            "sweep: warning: {} differs from the sweep's case {}; keeping its completed result (delete the folder to \
+             run it again)",
+            path.display(),
+            sc.name
+        );
+    }
+}
+
+/// Runs case `k` (the `pos`-th of `total` to run) in its own rayon pool; never panics out.
+#[allow(clippy::too_many_arguments)]
+fn run_one(
+    sweep: &Sweep,
+    k: usize,
+    mode: StartMode,
+    jobs: usize,
+    opts: &SweepOptions,
+    stop: &AtomicBool,
+    pos: usize,
+    total: usize,
+) -> CaseOutcome {
+    let sc = &sweep.cases[k];
+    let dir = case_dir(&opts.out_dir, sc);
+    let case = job_case(&sc.case, jobs);
+    let threads = case.numerics.threads;
+    let tag = format!("sweep [{pos}/{total}] {}", sc.name);
+    if opts.verbosity >= 0 {
+        let how = if mode == StartMode::Resume { "resuming from its checkpoint" } else { "starting" };
+        eprintln!("{tag}: {how} ({threads} threads)");
+    }
+    let start = Instant::now();
+    let result = catch_unwind(AssertUnwindSafe(|| run_case_in_pool(sweep, sc, &case, &dir, mode, jobs, opts, stop)));
+    let outcome = match result {
+        Ok(Ok((RunOutcome::Completed, resumed))) => {
+            CaseOutcome::Completed { resumed, wall_s: start.elapsed().as_secs_f64() }
+        }
+        Ok(Ok((RunOutcome::Interrupted, _))) => CaseOutcome::Interrupted,
+        Ok(Err(e)) => CaseOutcome::Failed(e.to_string().replace('\n', " ")),
+        Err(panic) => {
+            let msg = panic
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_owned());
+            CaseOutcome::Failed(format!("solver panicked: {msg}"))
+        }
+    };
+    if opts.verbosity >= 0 {
+        match &outcome {
+            CaseOutcome::Completed { wall_s, .. } => {
+                let rate = read_summary(&dir).map(|s| s.erosion_rate_mg_per_g).unwrap_or(f64::NAN);
+                eprintln!("{tag}: completed in {wall_s:.1} s, erosion rate {rate:.4e} mg/g");
+            }
+            CaseOutcome::Interrupted => eprintln!("{tag}: interrupted, checkpoint in {}", dir.display()),
+            CaseOutcome::Failed(reason) => eprintln!("{tag}: FAILED: {reason}"),
+            CaseOutcome::NotRun | CaseOutcome::Skipped => {}
+        }
+    }
+    outcome
+}
+
+/// Prepares and runs one case inside a rayon pool of `case.numerics.threads` threads; returns
+/// the run's outcome and whether it resumed.
+#[allow(clippy::too_many_arguments)]
+fn run_case_in_pool(
+    sweep: &Sweep,
+    sc: &SweepCase,
+    case: &ResolvedCase,
+    dir: &Path,
+    mode: StartMode,
+    jobs: usize,
+    opts: &SweepOptions,
+    stop: &AtomicBool,
+) -> Result<(RunOutcome, bool), FvpmError> {
+    let threads = case.numerics.threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| FvpmError::Run(format!("cannot start {threads} threads: {e}")))?;
+    let label = case_label(opts, sc);
+    let anchor = material_anchor(sweep, opts);
+    let verbosity = if jobs == 1 { opts.verbosity } else { opts.verbosity.min(-1) };
+    pool.install(|| {
+        let mut resumed = mode == StartMode::Resume;
+        let mut sim = if resumed {
+            match crate::run::prepare(case.clone(), &label, Some(&anchor), dir, true, verbosity) {
+                Ok(sim) => sim,
+                Err(FvpmError::Input(e)) => {
+                    if opts.verbosity >= 0 {
+                        eprintln!("sweep: {}: cannot resume ({e}); starting it fresh", sc.name);
+                    }
+                    resumed = false;
+                    crate::run::prepare(case.clone(), &label, Some(&anchor), dir, false, verbosity)?
+                }
+                Err(e) => return Err(e),
+            }
+        } else {
+            crate::run::prepare(case.clone(), &label, Some(&anchor), dir, false, verbosity)?
+        };
+        sim.max_steps = opts.max_steps_per_case;
+        if stop.load(Ordering::Relaxed) {
+            sim.stop.store(true, Ordering::Relaxed);
+        }
+        let outcome = sim.run()?;
+        if outcome == RunOutcome::Interrupted && sim.stop.load(Ordering::Relaxed) {
+            stop.store(true, Ordering::Relaxed);
+        }
+        Ok((outcome, resumed))
+    })
+}
+
+/// A CSV field, quoted (with `"` doubled) when it holds a comma, a quote or a line break.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// An axis value as a CSV field: numbers in shortest form (`15`, `0.27`), strings as they are.
+pub fn value_text(value: &toml::Value) -> String {
+    match value {
+        toml::Value::Integer(i) => i.to_string(),
+        toml::Value::Float(f) => format!("{f}"),
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Boolean(b) => b.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// The header of `sweep.csv`: `case`, the axis keys, then [`RESULT_COLUMNS`].
+pub fn sweep_csv_header(keys: &[String]) -> Vec<String> {
+    let mut h = vec!["case".to_owned()];
+    h.extend(keys.iter().cloned());
+    h.extend(RESULT_COLUMNS.iter().map(|s| (*s).to_owned()));
+    h
+}
+
+/// The result fields of one row (the [`RESULT_COLUMNS`]) from a case's summary (if any) and
+/// this invocation's outcome. The status is the summary's, `failed` for a case that failed
+/// before writing one (the reason is on stderr), and `pending` for a case never started.
+pub fn result_fields(summary: Option<&Summary>, outcome: &CaseOutcome) -> Vec<String> {
+    let opt = |v: Option<f64>| v.map(format_f64).unwrap_or_default();
+    let failed_here = match outcome {
+        CaseOutcome::Failed(r) => Some(r.as_str()),
+        _ => None,
+    };
+    match summary {
+        // A summary older than this invocation's failure (the run failed before writing one)
+        // does not describe it.
+        Some(s) if failed_here.is_none() || s.status == RunStatus::Failed => vec![
+            format_f64(s.erosion_rate_mg_per_g),
+            format_f64(s.erosion_rate_ci95_mg_per_g),
+            s.steady.to_string(),
+            s.steady_from_impact.map(|i| i.to_string()).unwrap_or_default(),
+            s.n_impacts.to_string(),
+            opt(s.mean_plastic_work_density_at_failure_j_per_m3),
+            opt(s.mean_ultimate_stress_pa),
+            opt(s.mean_failure_plastic_strain),
+            match s.status {
+                RunStatus::Completed => "completed",
+                RunStatus::Running => "running",
+                RunStatus::Failed => "failed",
+            }
+            .to_owned(),
+        ],
+        _ => {
+            let mut f = vec![String::new(); RESULT_COLUMNS.len()];
+            if let Some(last) = f.last_mut() {
+                *last = if failed_here.is_some() { "failed" } else { "pending" }.to_owned();
+            }
+            f
+        }
+    }
+}
+
+/// The whole text of `sweep.csv`: the header, then one row per case in the sweep's order, built
+/// from each case folder's `summary.json` and `outcomes` (one per case).
+pub fn sweep_csv_text(sweep: &Sweep, out_dir: &Path, outcomes: &[CaseOutcome]) -> String {
+    let mut text = sweep_csv_header(&sweep.keys).iter().map(|h| csv_field(h)).collect::<Vec<_>>().join(",");
+    text.push('\n');
+    for (k, sc) in sweep.cases.iter().enumerate() {
+        let summary = read_summary(&case_dir(out_dir, sc)).ok();
+        let outcome = outcomes.get(k).unwrap_or(&CaseOutcome::NotRun);
+        let mut row = vec![csv_field(&sc.name)];
+        row.extend(sc.values.iter().map(|(_, v)| csv_field(&value_text(v))));
+        row.extend(result_fields(summary.as_ref(), outcome).iter().map(|f| csv_field(f)));
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assign_cases_is_round_robin_and_a_partition() {
+        assert_eq!(assign_cases(7, 0, 3), [0, 3, 6]);
+        assert_eq!(assign_cases(7, 1, 3), [1, 4]);
+        assert_eq!(assign_cases(7, 2, 3), [2, 5]);
+        assert_eq!(assign_cases(7, 3, 3), Vec::<usize>::new());
+        assert_eq!(assign_cases(2, 0, 0), [0, 1]);
+        assert_eq!(assign_cases(0, 0, 1), Vec::<usize>::new());
+        for n in 0..20 {
+            for size in 1..6 {
+                let mut all: Vec<usize> = (0..size).flat_map(|r| assign_cases(n, r, size)).collect();
+                all.sort_unstable();
+                assert_eq!(all, (0..n).collect::<Vec<_>>(), "n {n} size {size}");
+                let counts: Vec<usize> = (0..size).map(|r| assign_cases(n, r, size).len()).collect();
+                let (lo, hi) = (counts.iter().min().copied(), counts.iter().max().copied());
+                assert!(hi.zip(lo).is_some_and(|(h, l)| h - l <= 1), "unbalanced {counts:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn threads_are_shared_between_jobs() {
+        assert_eq!(threads_per_job(8, 2), 4);
+        assert_eq!(threads_per_job(7, 2), 3);
+        assert_eq!(threads_per_job(2, 4), 1);
+        assert_eq!(threads_per_job(3, 0), 3);
+        assert!(threads_per_job(0, 1) >= 1);
+    }
+
+    #[test]
+    fn csv_fields_are_quoted_when_needed() {
+        assert_eq!(csv_field("a=1,b=2"), "\"a=1,b=2\"");
+        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+        assert_eq!(csv_field("plain"), "plain");
+        assert_eq!(value_text(&toml::Value::Float(0.27)), "0.27");
+        assert_eq!(value_text(&toml::Value::Integer(15)), "15");
+    }
+
+    #[test]
+    fn rows_without_summary_are_pending_or_failed() {
+        let n = RESULT_COLUMNS.len();
+        let f = result_fields(None, &CaseOutcome::NotRun);
+        assert_eq!(f.len(), n);
+        assert_eq!(f[n - 1], "pending");
+        assert!(f[..n - 1].iter().all(String::is_empty), "{f:?}");
+        let f = result_fields(None, &CaseOutcome::Failed("boom".into()));
+        assert_eq!(f[n - 1], "failed");
+    }
+
+    #[test]
+    fn start_mode_reads_the_folder() {
+        let dir = std::env::temp_dir().join(format!("fvpm-start-mode-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(start_mode(&dir), StartMode::Fresh);
+        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        let write = |status: &str| {
+            let s = format!(
+                "{{\"status\":\"{status}\",\"failure_reason\":null,\"case\":\"c\",\"material\":\"m\",\"model\":\"x\",\
+                 \"n_particles\":1,\"n_impacts\":0,\"initial_target_mass_kg\":1.0,\"target_mass_kg\":1.0,\
+                 \"erodent_mass_kg\":0.0,\"eroded_mass_kg\":0.0,\"erosion_rate_mg_per_g\":0.0,\
+                 \"erosion_rate_ci95_mg_per_g\":0.0,\"steady\":false,\"steady_from_impact\":null,\
+                 \"mean_plastic_work_density_at_failure_J_per_m3\":null,\"mean_ultimate_stress_Pa\":null,\
+                 \"mean_failure_plastic_strain\":null,\"steps\":0,\"wall_time_s\":0.0,\"particle_steps_per_s\":0.0,\
+                 \"threads\":1,\"impacts\":[]}}"
+            );
+            std::fs::write(dir.join("summary.json"), s).unwrap_or_else(|e| panic!("{e}"));
+        };
+        write("completed");
+        assert_eq!(start_mode(&dir), StartMode::Skip);
+        write("running");
+        assert_eq!(start_mode(&dir), StartMode::Fresh, "no checkpoint yet");
+        std::fs::write(dir.join("checkpoint.h5"), b"x").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(start_mode(&dir), StartMode::Resume);
+        write("failed");
+        assert_eq!(start_mode(&dir), StartMode::Fresh, "a failed run starts again");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
