@@ -1,0 +1,190 @@
+//! `fvpm sweep` end to end on tiny cases (one impact on a 256-particle block, a few seconds each).
+//!
+//! - the same `sweep.csv` (and per-case `impacts.csv`) with `--jobs 1` and `--jobs 2`;
+//! - a sweep run again after losing one summary and with one case marked `running` redoes only
+//!   those two, leaving the finished folders untouched;
+//! - a case stopped mid-run (step limit) resumes from its checkpoint to the same result as an
+//!   uninterrupted run;
+//! - a failing case is recorded as `failed`, the other cases still run, and the command exits 1.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::OnceLock;
+use std::time::SystemTime;
+
+use fvpm::case::sweep::load_sweep;
+use fvpm::io::summary::{read_summary, RunStatus};
+use fvpm::run::sweep_runner::{run_sweep, CaseOutcome, SweepOptions, RESULT_COLUMNS};
+
+const TINY: &str = include_str!("../cases/sweeps/tiny-model-angle.toml");
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fvpm-sweep-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Writes `text` as `dir/tiny.toml` and returns its path.
+fn sweep_file(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("tiny.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn fvpm_sweep(sweep: &Path, out: &Path, jobs: u32) -> ExitCode {
+    fvpm::cli::main_with_args([
+        "fvpm".to_owned(),
+        "sweep".to_owned(),
+        sweep.display().to_string(),
+        "--out".to_owned(),
+        out.display().to_string(),
+        "--jobs".to_owned(),
+        jobs.to_string(),
+    ])
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn mtime(p: &Path) -> SystemTime {
+    std::fs::metadata(p).and_then(|m| m.modified()).unwrap()
+}
+
+/// The tiny 2×2 sweep run once with `--jobs 1` (shared by the tests: it is the reference).
+fn reference() -> &'static (PathBuf, PathBuf) {
+    static REF: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
+    REF.get_or_init(|| {
+        let dir = scratch("reference");
+        let sweep = sweep_file(&dir, TINY);
+        let out = dir.join("out");
+        assert_eq!(fvpm_sweep(&sweep, &out, 1), ExitCode::SUCCESS);
+        (sweep, out)
+    })
+}
+
+#[test]
+fn jobs_do_not_change_the_table_and_resume_skips_finished_cases() {
+    let (sweep_path, out1) = reference();
+    let sweep = load_sweep(sweep_path).unwrap();
+    assert_eq!(sweep.cases.len(), 4);
+    let csv1 = read(&out1.join("sweep.csv"));
+
+    // Shape of the table: header, one row per case in sweep order, all completed.
+    let lines: Vec<&str> = csv1.lines().collect();
+    let mut header = vec!["case", "target.model", "erodent.angle_deg"];
+    header.extend(RESULT_COLUMNS);
+    assert_eq!(lines[0], header.join(","));
+    assert_eq!(lines.len(), 5, "{csv1}");
+    for (line, case) in lines[1..].iter().zip(&sweep.cases) {
+        assert!(line.starts_with(&format!("\"{}\",", case.name)), "{line}");
+        assert!(line.ends_with(",completed"), "{line}");
+        assert!(line.contains(",1,"), "n_impacts 1: {line}");
+    }
+    assert!(lines[3].contains(",johnson-cook,45,"), "{}", lines[3]);
+
+    // --jobs 2: the same table and the same per-impact records, bit for bit.
+    let dir = scratch("jobs2");
+    let out2 = dir.join("out");
+    assert_eq!(fvpm_sweep(sweep_path, &out2, 2), ExitCode::SUCCESS);
+    assert_eq!(read(&out2.join("sweep.csv")), csv1);
+    for c in &sweep.cases {
+        assert_eq!(read(&out2.join(&c.name).join("impacts.csv")), read(&out1.join(&c.name).join("impacts.csv")));
+        assert_eq!(read_summary(&out2.join(&c.name)).unwrap().threads, 1, "2 jobs share the cores");
+    }
+
+    // Interrupt: case 0 marked running (it has its checkpoint), case 3's summary lost.
+    let dirs: Vec<PathBuf> = sweep.cases.iter().map(|c| out2.join(&c.name)).collect();
+    let s0 = dirs[0].join("summary.json");
+    std::fs::write(&s0, read(&s0).replacen("\"status\": \"completed\"", "\"status\": \"running\"", 1)).unwrap();
+    assert_eq!(read_summary(&dirs[0]).unwrap().status, RunStatus::Running);
+    std::fs::remove_file(dirs[3].join("summary.json")).unwrap();
+    let before: Vec<(String, SystemTime)> =
+        dirs[1..3].iter().map(|d| (read(&d.join("summary.json")), mtime(&d.join("summary.json")))).collect();
+    let ck0 = mtime(&dirs[0].join("checkpoint.h5"));
+    std::thread::sleep(std::time::Duration::from_millis(20));
+
+    let mut opts = SweepOptions::new(&out2, sweep_path, 2);
+    opts.verbosity = -1;
+    let report = run_sweep(&sweep, &opts).unwrap();
+    assert_eq!(report.outcomes[1], CaseOutcome::Skipped);
+    assert_eq!(report.outcomes[2], CaseOutcome::Skipped);
+    assert!(matches!(report.outcomes[0], CaseOutcome::Completed { resumed: true, .. }), "{:?}", report.outcomes);
+    assert!(matches!(report.outcomes[3], CaseOutcome::Completed { resumed: false, .. }), "{:?}", report.outcomes);
+    for (d, (text, t)) in dirs[1..3].iter().zip(&before) {
+        assert_eq!(&read(&d.join("summary.json")), text, "finished case rewritten");
+        assert_eq!(mtime(&d.join("summary.json")), *t, "finished case touched");
+    }
+    assert_ne!(mtime(&dirs[0].join("checkpoint.h5")), ck0, "case 0 did not resume");
+    assert_eq!(read(&out2.join("sweep.csv")), csv1, "resumed sweep gives another table");
+    for d in [&dirs[0], &dirs[3]] {
+        let name = d.file_name().unwrap();
+        assert_eq!(read(&d.join("impacts.csv")), read(&out1.join(name).join("impacts.csv")));
+    }
+}
+
+#[test]
+fn a_case_stopped_mid_run_resumes_to_the_uninterrupted_result() {
+    let (sweep_path, out1) = reference();
+    let sweep = load_sweep(sweep_path).unwrap();
+    let dir = scratch("stop");
+    let out = dir.join("out");
+    // Only case 2 (rank 2 of 4 processes), stopped after 60 of its ~150 steps.
+    let mut opts = SweepOptions::new(&out, sweep_path, 1);
+    opts.verbosity = -1;
+    (opts.rank, opts.size) = (2, 4);
+    opts.max_steps_per_case = Some(60);
+    let report = run_sweep(&sweep, &opts).unwrap();
+    assert_eq!(report.outcomes[2], CaseOutcome::Interrupted);
+    assert!(report.outcomes.iter().enumerate().all(|(k, o)| k == 2 || *o == CaseOutcome::NotRun));
+    let case_dir = out.join(&sweep.cases[2].name);
+    assert!(case_dir.join("checkpoint.h5").is_file());
+    let csv = read(&out.join("sweep.csv"));
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert!(rows[2].ends_with(",running"), "{csv}");
+    for k in [0, 1, 3] {
+        assert!(rows[k].ends_with(",,,,,,,,,pending"), "{csv}");
+    }
+
+    opts.max_steps_per_case = None;
+    let report = run_sweep(&sweep, &opts).unwrap();
+    assert!(matches!(report.outcomes[2], CaseOutcome::Completed { resumed: true, .. }), "{:?}", report.outcomes);
+    let name = &sweep.cases[2].name;
+    assert_eq!(read(&case_dir.join("impacts.csv")), read(&out1.join(name).join("impacts.csv")));
+    let (a, b) = (read_summary(&case_dir).unwrap(), read_summary(&out1.join(name)).unwrap());
+    assert_eq!((a.steps, a.eroded_mass_kg, a.target_mass_kg), (b.steps, b.eroded_mass_kg, b.target_mass_kg));
+    let row = |csv: &str| csv.lines().nth(3).map(str::to_owned);
+    assert_eq!(row(&read(&out.join("sweep.csv"))), row(&read(&out1.join("sweep.csv"))));
+}
+
+#[test]
+fn a_failing_case_is_recorded_and_the_others_still_run() {
+    let dir = scratch("fail");
+    // The second material does not exist: that case fails when it starts, after validation.
+    let text = TINY
+        .split("[[axis]]")
+        .next()
+        .map(|base| {
+            format!(
+                "{base}[[axis]]\nkey = \"target.material\"\nvalues = [\"no-such-alloy\", \"ti-6al-4v\"]\n\n\
+                 [[axis]]\nkey = \"erodent.angle_deg\"\nvalues = [90]\n"
+            )
+        })
+        .unwrap();
+    let sweep_path = sweep_file(&dir, &text);
+    let out = dir.join("out");
+    assert_eq!(fvpm_sweep(&sweep_path, &out, 2), ExitCode::from(1));
+    let csv = read(&out.join("sweep.csv"));
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    assert!(rows[1].starts_with("\"target.material=no-such-alloy,erodent.angle_deg=90\",no-such-alloy,90,"), "{csv}");
+    assert!(rows[1].ends_with(",failed"), "{csv}");
+    assert!(rows[2].ends_with(",completed"), "{csv}");
+    // Bad input is still exit 2, with nothing run.
+    let bad = sweep_file(&dir, &TINY.replace("values = [45, 90]", "values = [45, 95]"));
+    let out_bad = dir.join("bad");
+    assert_eq!(fvpm_sweep(&bad, &out_bad, 1), ExitCode::from(2));
+    assert!(!out_bad.exists());
+}
