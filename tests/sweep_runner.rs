@@ -188,3 +188,13 @@ fn a_failing_case_is_recorded_and_the_others_still_run() {
     assert_eq!(fvpm_sweep(&bad, &out_bad, 1), ExitCode::from(2));
     assert!(!out_bad.exists());
 }
+
+#[test]
+fn assign_cases_splits_a_sweep_round_robin() {
+    use fvpm::run::sweep_runner::assign_cases;
+    assert_eq!(assign_cases(4, 0, 1), [0, 1, 2, 3]);
+    assert_eq!(assign_cases(5, 1, 2), [1, 3]);
+    let mut all: Vec<usize> = (0..3).flat_map(|r| assign_cases(20, r, 3)).collect();
+    all.sort_unstable();
+    assert_eq!(all, (0..20).collect::<Vec<_>>());
+}

@@ -207,7 +207,11 @@ pub fn case_dir(out_dir: &Path, case: &SweepCase) -> PathBuf {
 /// be written); a failing case is an outcome, not an error.
 pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, FvpmError> {
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
-        FvpmError::Input(InputError::new(opts.out_dir.display().to_string(), "--out", format!("cannot be created: {e}")))
+        FvpmError::Input(InputError::new(
+            opts.out_dir.display().to_string(),
+            "--out",
+            format!("cannot be created: {e}"),
+        ))
     })?;
     let n = sweep.cases.len();
     let csv_path = opts.out_dir.join(SWEEP_CSV);

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Erosion rate against impact speed on log-log axes with a fitted power law E = c·Cⁿ (result 5
+of the reference study: n close to the experimental 2.35 for J-C sets B and C), from a sweep
+over erodent.velocity (cases/sweeps/velocity.toml).
+
+    python plot_velocity.py SWEEP_CSV OUT.png [--confidence 0.95]
+
+The exponent n of each series (one combination of the other axes, e.g. a damage set) is the
+ordinary least-squares slope of log E against log C over its completed cases with E > 0; its
+interval is ± t(1 − (1 − confidence)/2, N − 2) · se(n) (no interval with fewer than 3 points).
+
+Writes OUT.png and OUT.csv: one row per plotted point (series, velocity, erosion rate and its
+95 % interval, the fitted rate at that velocity) with the series' fit repeated on every row
+(exponent, exponent_ci, confidence, prefactor, n_points, r2). The fits are also printed on
+stdout, one line per series.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+
+import sweep_plots as sp  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sweep_csv")
+    ap.add_argument("out")
+    ap.add_argument("--confidence", type=float, default=0.95, help="confidence level of the exponent's interval")
+    a = ap.parse_args(argv)
+    if not 0.0 < a.confidence < 1.0:
+        raise SystemExit(f"--confidence must be in (0, 1), got {a.confidence}")
+    plt = sp.setup_matplotlib()
+    from matplotlib import ticker
+
+    t = sp.SweepTable(a.sweep_csv)
+    t.require(sp.VELOCITY)
+    others = [k for k in t.keys if k != sp.VELOCITY]
+    groups = sp.group_series(t.rows, sp.VELOCITY, others)
+    if not groups:
+        raise SystemExit(f"{a.sweep_csv}: no completed case to plot")
+
+    fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
+    rows = []
+    for i, (label, g) in enumerate(groups.items()):
+        v, rate, ci = sp.series_arrays(g, sp.VELOCITY, "erosion_rate_mg_per_g", "erosion_rate_ci95_mg_per_g")
+        fit = sp.power_law_fit(v, rate, a.confidence)
+        pos = np.isfinite(rate) & (rate > 0)
+        if (~pos).any():
+            print(f"{label}: {int((~pos).sum())} point(s) with erosion rate <= 0 left out of the fit and the plot",
+                  file=sys.stderr)
+        # Error bars clipped so that they stay on the positive side of a log axis.
+        lo = np.minimum(np.nan_to_num(ci), 0.999 * rate)
+        ax.errorbar(v[pos], rate[pos], yerr=[lo[pos], np.nan_to_num(ci)[pos]], fmt="o", ms=5, capsize=3,
+                    color=f"C{i}")
+        n, dn = fit["exponent"], fit["exponent_ci"]
+        fitted = fit["prefactor"] * v ** n if math.isfinite(n) else np.full_like(v, math.nan)
+        if math.isfinite(n) and pos.sum() >= 2:
+            vv = np.geomspace(v[pos].min(), v[pos].max(), 50)
+            ci_text = f" ± {dn:.2f}" if math.isfinite(dn) else ""
+            ax.plot(vv, fit["prefactor"] * vv ** n, "-", color=f"C{i}", label=f"{label}: n = {n:.3f}{ci_text}")
+        else:
+            ax.plot([], [], "o", color=f"C{i}", label=f"{label}: no fit")
+        print(f"{label}: exponent {n:.4f} ± {dn:.4f} ({a.confidence:.0%}), prefactor {fit['prefactor']:.4e}, "
+              f"{fit['n_points']} points, r² {fit['r2']:.4f}")
+        rows += [(label, x, y, e, f, n, dn, a.confidence, fit["prefactor"], fit["n_points"], fit["r2"])
+                 for x, y, e, f in zip(v, rate, ci, fitted)]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    speeds = sorted({float(x) for r in t.rows for x in [sp.num(r[sp.VELOCITY])] if x > 0})
+    ax.set_xticks(speeds)
+    ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+    ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+    ax.set_xlabel("impact speed C (m/s)")
+    ax.set_ylabel("erosion rate (mg/g)")
+    ax.set_title(f"Erosion rate against impact speed (power-law fit, {a.confidence:.0%} interval of n)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(a.out)
+    plt.close(fig)
+    sp.write_csv(sp.beside(a.out),
+                 ["series", "velocity_m_per_s", "erosion_rate_mg_per_g", "erosion_rate_ci95_mg_per_g",
+                  "fit_erosion_rate_mg_per_g", "exponent", "exponent_ci", "confidence", "prefactor", "n_points", "r2"],
+                 rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
