@@ -20,13 +20,37 @@ fn run_quickstart(dir: &Path, threads: usize) {
 }
 
 const SUMMARY_FIELDS: &[&str] = &[
-    "status", "case", "material", "model", "n_particles", "n_impacts", "initial_target_mass_kg", "target_mass_kg",
-    "erodent_mass_kg", "eroded_mass_kg", "erosion_rate_mg_per_g", "erosion_rate_ci95_mg_per_g", "steady",
-    "steady_from_impact", "mean_plastic_work_density_at_failure_J_per_m3", "mean_ultimate_stress_Pa",
-    "mean_failure_plastic_strain", "steps", "wall_time_s", "particle_steps_per_s", "threads", "impacts",
+    "status",
+    "case",
+    "material",
+    "model",
+    "n_particles",
+    "n_impacts",
+    "initial_target_mass_kg",
+    "target_mass_kg",
+    "erodent_mass_kg",
+    "eroded_mass_kg",
+    "erosion_rate_mg_per_g",
+    "erosion_rate_ci95_mg_per_g",
+    "steady",
+    "steady_from_impact",
+    "mean_plastic_work_density_at_failure_J_per_m3",
+    "mean_ultimate_stress_Pa",
+    "mean_failure_plastic_strain",
+    "steps",
+    "wall_time_s",
+    "particle_steps_per_s",
+    "threads",
+    "impacts",
 ];
 const IMPACT_FIELDS: &[&str] = &[
-    "index", "point_m", "v_in_m_per_s", "v_out_m_per_s", "contact_time_s", "max_normal_force_N", "max_penetration_m",
+    "index",
+    "point_m",
+    "v_in_m_per_s",
+    "v_out_m_per_s",
+    "contact_time_s",
+    "max_normal_force_N",
+    "max_penetration_m",
     "eroded_mass_kg",
 ];
 
@@ -65,19 +89,27 @@ fn quickstart_writes_every_contract_file_and_field_and_is_bitwise_deterministic(
     for name in fa.member_names().expect("names") {
         if let (Ok(da), Ok(db)) = (fa.dataset(&name), fb.dataset(&name)) {
             if let (Ok(va), Ok(vb)) = (da.read_raw::<f64>(), db.read_raw::<f64>()) {
-                assert!(va.iter().zip(&vb).all(|(x, y)| x.to_bits() == y.to_bits()), "dataset {name} differs between 1 and 2 threads");
+                assert!(
+                    va.iter().zip(&vb).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "dataset {name} differs between 1 and 2 threads"
+                );
             }
         }
     }
-    let sa: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
+    let sa: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
     assert_eq!(sa["impacts"], s["impacts"], "impact records differ between 1 and 2 threads");
     // pyvista opens fields.vtkhdf with the named arrays and its time steps.
     if std::env::var("FVPM_SKIP_PYTHON").as_deref() == Ok("1") {
         eprintln!("FVPM_SKIP_PYTHON=1: pyvista check skipped");
         return;
     }
-    let py = std::env::var("FVPM_PYTHON").unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python").into());
-    assert!(Path::new(&py).exists(), "no Python at {py}: run scripts/install-deps (or set FVPM_PYTHON / FVPM_SKIP_PYTHON=1)");
+    let py = std::env::var("FVPM_PYTHON")
+        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python").into());
+    assert!(
+        Path::new(&py).exists(),
+        "no Python at {py}: run scripts/install-deps (or set FVPM_PYTHON / FVPM_SKIP_PYTHON=1)"
+    );
     let script = r#"
 import sys
 sys.path.insert(0, sys.argv[2])

@@ -45,7 +45,8 @@ fn rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz() {
         ..Default::default()
     };
     let (mut w, mut s) = setup(p, mat, params, c);
-    let top = w.particles.position.iter().zip(&w.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
+    let top =
+        w.particles.position.iter().zip(&w.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
     let mut sphere = RigidSphere::new(Vec3::new(0.0, 0.0, top + rs + 0.02 * dmax), 2.0 * rs, rho_s);
     sphere.velocity = Vec3::new(0.0, 0.0, -v0);
     w.sphere = Some(sphere);

@@ -111,7 +111,7 @@ fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
 }
 
 #[test]
-#[ignore = "fails: phase speed -4.9 % at 20 ppw and -3.5 % at 40 ppw in the 7x7 column (stencil symbol alone predicts -1.9 % / -0.5 %); see the issue note"]
+#[ignore = "fails: phase speed -4.1 % at 20 ppw, -3.0 % at 40 ppw in the 7x7 column (the interior stencil symbol alone predicts -1.9 % / -0.5 %); see the issue note"]
 fn elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent() {
     // Phase speed at 20 and 40 particles per wavelength in the 7×7 column's interior core.
     let nyz: usize = std::env::var("NYZ").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
@@ -120,7 +120,10 @@ fn elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent() {
     let (e20, e40) = ((v20 - c) / c, (v40 - c) / c);
     let order = (e20 / e40).log2();
     eprintln!("phase speed: 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}) vs c_L {c:.1}; order {order:.2}");
-    assert!(e40.abs() < 0.01, "phase speed at 40 ppw {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e40:+.4} (tolerance 1 %)");
+    assert!(
+        e40.abs() < 0.01,
+        "phase speed at 40 ppw {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e40:+.4} (tolerance 1 %)"
+    );
     assert!(order > 1.7, "phase-speed error must converge at second order: measured {order:.2}");
 }
 
@@ -131,7 +134,10 @@ fn elastic_wave_dissipation_falls_with_resolution() {
     let (_, _, loss20) = packet(20.0, 2.0, 3);
     let dorder = (loss10 / loss20).log2();
     eprintln!("energy lost over 2 λ: 10 ppw {loss10:.4}, 20 ppw {loss20:.4}; dissipation order {dorder:.2}");
-    assert!(loss20 > 0.0 && loss20 < loss10, "dissipation must fall with resolution: {loss10} (10 ppw) vs {loss20} (20 ppw)");
+    assert!(
+        loss20 > 0.0 && loss20 < loss10,
+        "dissipation must fall with resolution: {loss10} (10 ppw) vs {loss20} (20 ppw)"
+    );
     assert!(dorder > 1.0, "measured dissipation order {dorder:.2} ≤ 1");
 }
 

@@ -23,7 +23,10 @@ pub(crate) fn check_command(args: &CheckArgs) -> Result<(), FvpmError> {
         } else {
             println!("particles {}", r.particles);
             println!("pairs {}", r.pairs);
-            println!("max closure residual {:e} (|sum_j beta_ij + beta_b_i| / sum_j |beta_ij|)", r.max_closure_residual);
+            println!(
+                "max closure residual {:e} (|sum_j beta_ij + beta_b_i| / sum_j |beta_ij|)",
+                r.max_closure_residual
+            );
             println!("interior particles with a boundary vector (coverage holes) {}", r.interior_holes);
             println!(
                 "sum V_i {:e} m3, target (union of supports) {:e} m3, relative difference {:e}; block of cells {:e} m3",
@@ -32,7 +35,12 @@ pub(crate) fn check_command(args: &CheckArgs) -> Result<(), FvpmError> {
                 (r.volume_sum_m3 - r.target_volume_m3) / r.target_volume_m3,
                 r.block_volume_m3
             );
-            println!("geometry {:.1} us per particle ({:.0} arcs per sphere, {} threads)", r.geometry_us_per_particle, r.mean_arcs, rayon::current_num_threads());
+            println!(
+                "geometry {:.1} us per particle ({:.0} arcs per sphere, {} threads)",
+                r.geometry_us_per_particle,
+                r.mean_arcs,
+                rayon::current_num_threads()
+            );
         }
         return Ok(());
     }
@@ -45,7 +53,11 @@ pub(crate) fn check_command(args: &CheckArgs) -> Result<(), FvpmError> {
 
 /// Report lines that need the material and the lattice: exact particle counts, Δt and the
 /// expected steps per impact.
-fn material_lines(case: &ResolvedCase, mat: &crate::material::Material, spec: &crate::particles::lattice::TargetSpec) -> Vec<String> {
+fn material_lines(
+    case: &ResolvedCase,
+    mat: &crate::material::Material,
+    spec: &crate::particles::lattice::TargetSpec,
+) -> Vec<String> {
     let counts = spec.count_per_level();
     let total: usize = counts.iter().sum();
     let c_l = mat.longitudinal_wave_speed();

@@ -2,8 +2,18 @@
 //!
 //! For a pair (i, j) with `n = βᵢⱼ/|βᵢⱼ|` and the interface velocity jump `Δu`:
 //!
-//! `Fᵢⱼ = ½(σᵢ + σⱼ) βᵢⱼ + ½|βᵢⱼ| [Z_p (Δu·n) n + Z_s (Δu − (Δu·n) n)]`,
-//! `σ = s − p I`, `Z_p = ρ̄ c_L`, `Z_s = ρ̄ c_S`.
+//! `Fᵢⱼ = −(pᵢ Γᵢⱼ − pⱼ Γⱼᵢ) + ½(sᵢ Mᵢ⁻ᵀ + sⱼ Mⱼ⁻ᵀ) βᵢⱼ + ½|βᵢⱼ| [Z_p (Δu·n) n + Z_s (Δu − (Δu·n) n)]`,
+//! `Z_p = ρ̄ c_L`, `Z_s = ρ̄ c_S`.
+//!
+//! Both conservative parts are antisymmetric in (i, j) (momentum to round-off) and each is the
+//! exact adjoint of the kinematics it is paired with, so stress power and kinetic energy
+//! exchange exactly (semi-discretely):
+//! * pressure: `Σᵢ uᵢ·fᵢᵖ = Σᵢ pᵢ dVᵢ/dt` with the exact `dVᵢ/dt = Σⱼ(Γᵢⱼ·uⱼ − Γⱼᵢ·uᵢ) + βᵇᵢ·uᵢ`
+//!   of the geometric volumes that give `ρ = m/V` (method.md §1.4); for uniform p it is `p βᵇᵢ`;
+//! * deviator: `Σᵢ uᵢ·fᵢˢ = −Σᵢ Vᵢ sᵢ : L̃ᵢ` with the corrected gradient `L̃ᵢ = Lᵢ Mᵢ⁻¹`.
+//!
+//! In the interior of a regular lattice `M = I`, and for smooth fields both reduce to the central
+//! traction `½(σᵢ + σⱼ)βᵢⱼ`.
 //!
 //! `Δu` is the jump of the linearly reconstructed velocities at the pair midpoint,
 //! `Δu_rec = (uⱼ − uᵢ) − ½(L̃ᵢ + L̃ⱼ)(xⱼ − xᵢ)`, used per component where it is smaller in
@@ -34,6 +44,8 @@ pub struct FluxInput<'a> {
     pub s: &'a [SymTensor3],
     /// Corrected velocity gradients (1/s).
     pub l: &'a [Mat3],
+    /// Gradient corrections Mᵢ⁻¹ (–).
+    pub minv: &'a [Mat3],
     /// Longitudinal wave speed c_L (m/s).
     pub c_long: f64,
     /// Shear wave speed c_S (m/s).
@@ -68,16 +80,18 @@ pub fn pair_forces_into(
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
     (0..n).into_par_iter().with_min_len(64).for_each(|i| {
-        let si = inp.s[i].to_matrix() - Mat3::identity() * inp.p[i];
+        let si = inp.s[i].to_matrix() * inp.minv[i].transpose();
         for s in nb.range(i) {
             let j = nb.index[s] as usize;
             if j < i {
                 continue;
             }
-            let b = geom.beta(nb, s);
+            let g_ij = geom.gamma_on[nb.mirror[s] as usize];
+            let g_ji = geom.gamma_on[s];
+            let b = g_ij - g_ji;
             let bn = b.norm();
-            let sj = inp.s[j].to_matrix() - Mat3::identity() * inp.p[j];
-            let mut f = (si + sj) * b * 0.5;
+            let sj = inp.s[j].to_matrix() * inp.minv[j].transpose();
+            let mut f = (si + sj) * b * 0.5 - (g_ij * inp.p[i] - g_ji * inp.p[j]);
             let mut power = 0.0;
             if bn > 0.0 {
                 let nrm = b / bn;

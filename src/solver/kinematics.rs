@@ -3,16 +3,18 @@
 //! `Lᵢ = (1/2Vᵢ) Σⱼ (uⱼ − uᵢ) ⊗ βᵢⱼ` (difference form: exact for constant fields by closure,
 //! correct at free surfaces where `u_b = uᵢ`), `Mᵢ = (1/2Vᵢ) Σⱼ (xⱼ − xᵢ) ⊗ βᵢⱼ`, and the
 //! first-order corrected gradient `L̃ᵢ = Lᵢ Mᵢ⁻¹`, exact for linear velocity fields. The
-//! corrected gradient enters only the constitutive update and the flux reconstruction; the
-//! momentum flux itself stays uncorrected so it is conservative.
+//! momentum flux uses the matching corrected pair vectors (see [`super::fluxes`]), which keeps
+//! it antisymmetric (momentum) and paired with this gradient (energy).
 
 use crate::geometry::Geometry;
 use crate::math::{Mat3, Vec3};
 use crate::neighbours::NeighbourCsr;
 use rayon::prelude::*;
 
-/// Corrected velocity gradients into `out` (1/s). `min_det` guards Mᵢ⁻¹: where
-/// `det Mᵢ < min_det` (sparse free-surface particles) the uncorrected gradient is used.
+/// Corrected velocity gradients into `out` (1/s) and the correction `Mᵢ⁻¹` into `minv`.
+/// `min_det` guards Mᵢ⁻¹: where `det Mᵢ < min_det` (sparse free-surface particles) the
+/// uncorrected gradient is used (`Mᵢ⁻¹ = I`).
+#[allow(clippy::too_many_arguments)]
 pub fn velocity_gradient_into(
     geom: &Geometry,
     nb: &NeighbourCsr,
@@ -21,8 +23,9 @@ pub fn velocity_gradient_into(
     volume: &[f64],
     min_det: f64,
     out: &mut [Mat3],
+    minv: &mut [Mat3],
 ) {
-    out.par_iter_mut().enumerate().for_each(|(i, l)| {
+    out.par_iter_mut().zip(minv.par_iter_mut()).enumerate().for_each(|(i, (l, mi_out))| {
         let mut lu = Mat3::zeros();
         let mut m = Mat3::zeros();
         for s in nb.range(i) {
@@ -34,13 +37,9 @@ pub fn velocity_gradient_into(
         let inv2v = 0.5 / volume[i];
         lu *= inv2v;
         m *= inv2v;
-        *l = if m.determinant() >= min_det {
-            match m.try_inverse() {
-                Some(mi) => lu * mi,
-                None => lu,
-            }
-        } else {
-            lu
-        };
+        let mi =
+            if m.determinant() >= min_det { m.try_inverse().unwrap_or_else(Mat3::identity) } else { Mat3::identity() };
+        *l = lu * mi;
+        *mi_out = mi;
     });
 }

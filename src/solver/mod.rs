@@ -205,6 +205,7 @@ pub enum StepError {
 #[derive(Debug, Default)]
 pub struct Workspace {
     grad: Vec<Mat3>,
+    minv: Vec<Mat3>,
     force: Vec<Vec3>,
     pair_force: Vec<Vec3>,
     pair_power: Vec<f64>,
@@ -431,6 +432,7 @@ impl Solver {
         let p = &mut world.particles;
         let n = p.len();
         self.ws.grad.resize(n, Mat3::zeros());
+        self.ws.minv.resize(n, Mat3::identity());
         {
             let nb = self.neighbours.exact();
             kinematics::velocity_gradient_into(
@@ -441,6 +443,7 @@ impl Solver {
                 &p.volume,
                 self.params.min_moment_det,
                 &mut self.ws.grad,
+                &mut self.ws.minv,
             );
         }
         self.ws.errors.resize(n, None);
@@ -502,6 +505,7 @@ impl Solver {
                 p: &p.pressure,
                 s: &p.stress_dev,
                 l: &self.ws.grad,
+                minv: &self.ws.minv,
                 c_long: self.c_long,
                 c_shear: self.c_shear,
                 reconstruct: self.params.reconstruct,
