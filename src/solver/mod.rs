@@ -129,8 +129,11 @@ pub struct World {
     pub initial_mass: f64,
     /// Mass removed so far (kg).
     pub eroded_mass: f64,
-    /// Momentum given to the fixed support so far, ∫ f_support dt (N s).
+    /// Momentum given to the fixed support so far, ∫ f_support dt (N s), accumulated with the
+    /// same half-kicks as the particles so the balance closes to round-off.
     pub support_impulse: Vec3,
+    /// Force the fixed particles received at the last evaluation (N).
+    pub support_force: Vec3,
     /// Energy book.
     pub energy: EnergyBook,
     /// Removed particles, in removal order.
@@ -418,6 +421,7 @@ impl Solver {
                         *x += *v * dt;
                     }
                 });
+            world.support_impulse += world.support_force * (0.5 * dt);
             if let Some(sp) = world.sphere.as_mut() {
                 let g = self.params.gravity;
                 sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);
@@ -585,7 +589,8 @@ impl Solver {
                 }
             });
             let reaction = crate::par::chunked_sum_vec3(n, |i| if p.fixed[i] { force[i] } else { Vec3::zeros() });
-            world.support_impulse += reaction * dt;
+            world.support_force = reaction;
+            world.support_impulse += reaction * (0.5 * dt);
         }
         if let Some(sp) = world.sphere.as_mut() {
             sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);
