@@ -203,6 +203,14 @@ impl Simulation {
         self.write_checkpoint(start)?;
         self.write_summary(RunStatus::Completed, None, start, particle_steps)?;
         progress.finish();
+        if self.verbosity > 0 {
+            let t = &self.solver.times;
+            eprintln!(
+                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
+                t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal,
+                self.solver.geometry_evaluation_ratio(), particle_steps / start.elapsed().as_secs_f64()
+            );
+        }
         Ok(RunOutcome::Completed)
     }
 

@@ -204,6 +204,27 @@ pub enum StepError {
     },
 }
 
+/// Wall time per stage of the step (s), accumulated (rapier `Counters`, LAMMPS `timer`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageTimes {
+    /// Half kicks and drift.
+    pub integrate: f64,
+    /// Neighbour search (skin check, rebuilds, exact filtering).
+    pub neighbours: f64,
+    /// Interaction vectors and volumes.
+    pub geometry: f64,
+    /// Velocity gradient and moment matrix.
+    pub kinematics: f64,
+    /// Constitutive update.
+    pub constitutive: f64,
+    /// Pair forces and gather, damping.
+    pub fluxes: f64,
+    /// Contact search and forces.
+    pub contact: f64,
+    /// State checks and removal.
+    pub removal: f64,
+}
+
 /// Scratch buffers; capacity is kept across steps so the step does not allocate.
 #[derive(Debug, Default)]
 pub struct Workspace {
@@ -237,6 +258,8 @@ pub struct Solver {
     pub domain_radius: f64,
     ws: Workspace,
     amort: Amortisation,
+    /// Accumulated stage times.
+    pub times: StageTimes,
     c_long: f64,
     c_shear: f64,
 }
@@ -277,6 +300,7 @@ impl Solver {
             domain_radius: 10.0 * extent.max(1e-9),
             ws: Workspace::default(),
             amort: Amortisation::default(),
+            times: StageTimes::default(),
             c_long,
             c_shear,
         };
@@ -318,7 +342,9 @@ impl Solver {
             self.neighbours.invalidate();
             self.amort.valid = false;
         }
+        let t_nb = std::time::Instant::now();
         let kind = self.neighbours.update(&p.position, &p.support_radius);
+        self.times.neighbours += t_nb.elapsed().as_secs_f64();
         let nb = self.neighbours.exact();
         let tol = self.params.geometry_tolerance;
         let am = &mut self.amort;
@@ -404,6 +430,12 @@ impl Solver {
     /// Advances the world by one step of size `dt` (from [`Solver::stable_dt`] or smaller).
     pub fn step(&mut self, world: &mut World, dt: f64) -> Result<StepInfo, StepError> {
         let mut info = StepInfo { dt, ..Default::default() };
+        let mut clock = std::time::Instant::now();
+        let mut lap = |acc: &mut f64| {
+            let now = std::time::Instant::now();
+            *acc += (now - clock).as_secs_f64();
+            clock = now;
+        };
         // 1–2. Half kick and drift.
         {
             let p = &mut world.particles;
@@ -429,8 +461,12 @@ impl Solver {
                 sp.position += sp.velocity * dt;
             }
         }
+        lap(&mut self.times.integrate);
         // 3. Geometry at x_{n+1}.
+        let nb_before = self.times.neighbours;
         info.rebuilt = self.refresh(world, Some(dt));
+        lap(&mut self.times.geometry);
+        self.times.geometry -= self.times.neighbours - nb_before;
         let time = world.time + dt;
         // 4. Kinematics and constitutive update.
         let p = &mut world.particles;
@@ -450,6 +486,7 @@ impl Solver {
                 &mut self.ws.minv,
             );
         }
+        lap(&mut self.times.kinematics);
         self.ws.errors.resize(n, None);
         self.ws.plastic_inc.resize(n, 0.0);
         {
@@ -499,6 +536,7 @@ impl Solver {
             return Err(StepError::Constitutive { id: p.id[i], error: e, time });
         }
         world.energy.plastic_work += crate::par::chunked_sum(n, |i| self.ws.plastic_inc[i]);
+        lap(&mut self.times.constitutive);
         // 5. Forces.
         {
             let nb = self.neighbours.exact();
@@ -533,6 +571,7 @@ impl Solver {
         world.energy.damping +=
             dt * crate::par::chunked_sum(n, |i| (cb * p.damping[i] + cg) * p.mass[i] * p.velocity[i].norm_squared());
         world.energy.gravity_work += dt * crate::par::chunked_sum(n, |i| p.mass[i] * g.dot(&p.velocity[i]));
+        lap(&mut self.times.fluxes);
         // Contact.
         world.sphere_force = Vec3::zeros();
         world.sphere_torque = Vec3::zeros();
@@ -573,6 +612,7 @@ impl Solver {
             info.contacts = self.ws.contact_force.len() as u32;
             info.contact_force = world.sphere_force;
         }
+        lap(&mut self.times.contact);
         // 6. Second half kick; the support takes what the fixed particles would have received.
         {
             let acc = &mut world.acceleration;
@@ -598,9 +638,11 @@ impl Solver {
         }
         world.time = time;
         world.steps += 1;
+        lap(&mut self.times.integrate);
         self.check_state(world)?;
         // 7. Removal.
         info.removed = removal::remove_failed(self, world)? as u32;
+        lap(&mut self.times.removal);
         Ok(info)
     }
 

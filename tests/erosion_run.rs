@@ -1,0 +1,35 @@
+//! A 20-impact coarse Johnson–Cook run (low-ductility damage set, cases/tests/erosion-20.toml)
+//! through the real binary: non-zero erosion, the exact mass book, and summary.json consistent
+//! with impacts.csv.
+use std::process::Command;
+
+#[test]
+fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
+    let dir = std::env::temp_dir().join(format!("fvpm-erosion20-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let case = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/erosion-20.toml");
+    let st = Command::new(env!("CARGO_BIN_EXE_fvpm")).args(["-q", "run", case, "--out"]).arg(&dir).status().expect("run");
+    assert!(st.success(), "run failed: {st}");
+    let s = fvpm::io::summary::read_summary(&dir).expect("summary");
+    let rows = fvpm::io::summary::read_impacts_csv(&dir).expect("impacts.csv");
+    assert_eq!(s.n_impacts, 20);
+    assert_eq!(rows.len(), 20);
+    assert!(s.eroded_mass_kg > 0.0, "no erosion in 20 impacts");
+    assert!(s.mean_failure_plastic_strain.is_some() && s.mean_plastic_work_density_at_failure_j_per_m3.is_some());
+    // Mass book: remaining + eroded = initial, to round-off.
+    let book = s.target_mass_kg + s.eroded_mass_kg;
+    let rel = (book - s.initial_target_mass_kg).abs() / s.initial_target_mass_kg;
+    assert!(rel < 1e-12, "remaining + eroded differs from the initial mass by {rel:e}");
+    // summary.json and impacts.csv tell the same story.
+    let sum: f64 = rows.iter().map(|r| r.eroded_mass_kg).sum();
+    assert!((sum - s.eroded_mass_kg).abs() <= 1e-9 * s.eroded_mass_kg, "Σ per-impact eroded {sum:e} vs {:e}", s.eroded_mass_kg);
+    let last = rows.last().expect("rows");
+    assert_eq!(last.cumulative_eroded_mass_kg.to_bits(), s.eroded_mass_kg.to_bits());
+    assert_eq!(last.cumulative_erodent_mass_kg.to_bits(), s.erodent_mass_kg.to_bits());
+    let m = 3100.0 * std::f64::consts::PI * 1.0e-4f64.powi(3) / 6.0;
+    assert!((s.erodent_mass_kg - 20.0 * m).abs() < 1e-12 * s.erodent_mass_kg);
+    for (k, (a, b)) in rows.iter().zip(&s.impacts).enumerate() {
+        assert_eq!(a, b, "impact {k}: impacts.csv and summary.json differ");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
