@@ -8,7 +8,8 @@ fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
     let dir = std::env::temp_dir().join(format!("fvpm-erosion20-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let case = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/erosion-20.toml");
-    let st = Command::new(env!("CARGO_BIN_EXE_fvpm")).args(["-q", "run", case, "--out"]).arg(&dir).status().expect("run");
+    let st =
+        Command::new(env!("CARGO_BIN_EXE_fvpm")).args(["-q", "run", case, "--out"]).arg(&dir).status().expect("run");
     assert!(st.success(), "run failed: {st}");
     let s = fvpm::io::summary::read_summary(&dir).expect("summary");
     let rows = fvpm::io::summary::read_impacts_csv(&dir).expect("impacts.csv");
@@ -22,7 +23,11 @@ fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
     assert!(rel < 1e-12, "remaining + eroded differs from the initial mass by {rel:e}");
     // summary.json and impacts.csv tell the same story.
     let sum: f64 = rows.iter().map(|r| r.eroded_mass_kg).sum();
-    assert!((sum - s.eroded_mass_kg).abs() <= 1e-9 * s.eroded_mass_kg, "Σ per-impact eroded {sum:e} vs {:e}", s.eroded_mass_kg);
+    assert!(
+        (sum - s.eroded_mass_kg).abs() <= 1e-9 * s.eroded_mass_kg,
+        "Σ per-impact eroded {sum:e} vs {:e}",
+        s.eroded_mass_kg
+    );
     let last = rows.last().expect("rows");
     assert_eq!(last.cumulative_eroded_mass_kg.to_bits(), s.eroded_mass_kg.to_bits());
     assert_eq!(last.cumulative_erodent_mass_kg.to_bits(), s.erodent_mass_kg.to_bits());
