@@ -112,6 +112,7 @@ fn default_three_level_target_has_closure_no_interior_holes_and_exact_volume_sum
     let outer = (2.0 * (hw + grow)).powi(2) * (d + 2.0 * grow);
     assert!(union > block && union < outer, "union {union:e} outside ({block:e}, {outer:e})");
     // Volumes stay close to the cell volume dx^3 across level interfaces (w = 1 weighting).
+    #[allow(clippy::needless_range_loop)]
     for i in 0..p.len() {
         let r = v[i] / p.spacing[i].powi(3);
         let x = p.position[i];

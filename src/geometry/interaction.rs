@@ -256,8 +256,9 @@ pub fn process_sphere(
             let beta = (cl.t - cosang * ck.t) * inv;
             let q = ck.axis * alpha + cl.axis * beta;
             let gamma2 = (h2 - q.norm_squared()) / s2;
-            if !(gamma2 * s2 > tol.tangency * h2) {
-                continue; // disjoint or tangent
+            // Disjoint or tangent circles (also catches a NaN from degenerate input).
+            if gamma2.is_nan() || gamma2 * s2 <= tol.tangency * h2 {
+                continue;
             }
             let g = gamma2.sqrt();
             for sign in [1.0, -1.0] {

@@ -55,6 +55,7 @@ pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, St
 }
 
 /// Drops the particles with `!keep`, recomputes the geometry and moves mass as documented.
+#[allow(clippy::needless_range_loop)] // several SoA arrays are indexed together
 fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool) {
     let old_volume: Vec<f64> = world.particles.volume.clone();
     let p = &world.particles;

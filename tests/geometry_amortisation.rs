@@ -1,0 +1,46 @@
+//! Error of the amortised geometry (re-evaluation only where a neighbourhood deformed more
+//! than `tol · Δx`) against exact every-step geometry: closure residual and volume drift.
+mod common;
+use common::*;
+use fvpm::geometry::Geometry;
+use fvpm::material::ModelName;
+use fvpm::math::Vec3;
+use fvpm::solver::SolverParams;
+
+#[test]
+fn amortised_geometry_error_stays_below_its_tolerance() {
+    let tol = 0.002;
+    let mat = ti64(ModelName::JohnsonCook, "");
+    let c = contact_for(&mat, 1.0, 0.0);
+    let dx = 5.0e-6;
+    let mut p = block(8, 8, 8, dx);
+    // A strong smooth deformation (plastic at the centre) plus a shear wave.
+    for i in 0..p.len() {
+        let x = p.position[i] / (8.0 * dx);
+        p.velocity[i] = Vec3::new((3.0 * x.y).sin(), (2.0 * x.z).cos() - 0.5, -(2.5 * x.x).sin()) * 30.0;
+    }
+    let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: tol, ..Default::default() };
+    let (mut w, mut s) = setup(p, mat, params, c);
+    for _ in 0..300 {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+    }
+    let ratio = s.geometry_evaluation_ratio();
+    // Exact geometry of the final configuration.
+    let pt = &w.particles;
+    let nb = s.neighbours.exact().clone();
+    let mut g = Geometry::default();
+    g.compute(&pt.position, &pt.support_radius, &vec![1.0; pt.len()], &nb, None);
+    let mut v_exact = Vec::new();
+    g.volumes_into(&pt.position, &pt.support_radius, &nb, &mut v_exact);
+    let vol_err = (0..pt.len()).map(|i| ((pt.volume[i] - v_exact[i]) / v_exact[i]).abs()).fold(0.0, f64::max);
+    let closure = (0..pt.len()).map(|i| s.geometry.closure_residual(&nb, i)).fold(0.0, f64::max);
+    let maxdisp = pt.position.iter().zip(&pt.velocity).map(|(_, v)| v.norm()).fold(0.0, f64::max) * w.time / dx;
+    eprintln!(
+        "VERIFY name=amortised_geometry tol={tol} evaluations={ratio:.3} max_volume_error={vol_err:.3e} max_closure_residual={closure:.3e} travel={maxdisp:.2}dx"
+    );
+    assert!(maxdisp > 0.05, "the test must deform the block: max travel {maxdisp} dx");
+    assert!(ratio < 0.9, "amortisation did not skip work: {ratio}");
+    assert!(vol_err < tol, "volume drift {vol_err:e} ≥ tolerance {tol}");
+    assert!(closure < tol, "closure residual of the amortised Γ {closure:e} ≥ tolerance {tol}");
+}
