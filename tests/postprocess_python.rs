@@ -87,6 +87,7 @@ fn impacts(n: usize) -> Vec<ImpactRecord> {
             mean_failure_plastic_strain: failed.then_some(0.35),
             cumulative_erodent_mass_kg: ce,
             cumulative_eroded_mass_kg: ct,
+            max_penalty_overlap_m: 0.0,
         });
     }
     out

@@ -77,6 +77,10 @@ pub struct ImpactRecord {
     pub cumulative_erodent_mass_kg: f64,
     /// Target mass eroded up to and including this impact (kg).
     pub cumulative_eroded_mass_kg: f64,
+    /// Largest single-particle penalty overlap δ during the impact (m): with a well-chosen
+    /// penalty factor it is a small fraction of `max_penetration_m`.
+    #[serde(default)]
+    pub max_penalty_overlap_m: f64,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -170,6 +174,7 @@ pub fn impacts_csv_header() -> Vec<String> {
         "mean_plastic_work_density_at_failure_J_per_m3",
         "mean_ultimate_stress_Pa",
         "mean_failure_plastic_strain",
+        "max_penalty_overlap_m",
         "cumulative_erodent_mass_kg",
         "cumulative_eroded_mass_kg",
     ] {
@@ -211,6 +216,7 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         {
             fields.push(o.map(format_f64).unwrap_or_default());
         }
+        fields.push(format_f64(r.max_penalty_overlap_m));
         fields.push(format_f64(r.cumulative_erodent_mass_kg));
         fields.push(format_f64(r.cumulative_eroded_mass_kg));
         let _ = writeln!(s, "{}", fields.join(","));
@@ -270,8 +276,9 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             mean_plastic_work_density_at_failure_j_per_m3: opt(19)?,
             mean_ultimate_stress_pa: opt(20)?,
             mean_failure_plastic_strain: opt(21)?,
-            cumulative_erodent_mass_kg: num(22)?,
-            cumulative_eroded_mass_kg: num(23)?,
+            max_penalty_overlap_m: num(22)?,
+            cumulative_erodent_mass_kg: num(23)?,
+            cumulative_eroded_mass_kg: num(24)?,
         });
     }
     Ok(out)
@@ -321,6 +328,7 @@ mod tests {
                     mean_failure_plastic_strain: failed.then(&mut r),
                     cumulative_erodent_mass_kg: cum_e,
                     cumulative_eroded_mass_kg: cum_t,
+                    max_penalty_overlap_m: 1e-8 * r(),
                 }
             })
             .collect()

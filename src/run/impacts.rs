@@ -85,5 +85,6 @@ pub fn impact_record(
         mean_failure_plastic_strain: mean(dmg().map(|f| f.failure_strain)),
         cumulative_erodent_mass_kg: cum_erodent,
         cumulative_eroded_mass_kg: w.eroded_mass,
+        max_penalty_overlap_m: rec.max_penalty_overlap,
     }
 }
