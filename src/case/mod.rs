@@ -206,9 +206,14 @@ pub struct Target {
     /// Number of refinement levels, 1 to [`MAX_LEVELS`]; level l has spacing 2ˡ·Δx₀ [3].
     pub levels: u32,
     /// Support radius factor κ: h = κ·Δx, dimensionless, in [[`KAPPA_MIN`], [`KAPPA_MAX`]]
-    /// [1.05]. Spheres of radius h around lattice points cover space only for κ ≥ √3/2 (half the
-    /// cube diagonal); 1.05 gives each particle its 6 face neighbours (distance Δx < h) but not the
-    /// 12 edge neighbours (√2·Δx > h), the sparsest stencil with a safe coverage margin.
+    /// [1.05]. Spheres of radius h around lattice points cover space only for κ > √3/2 (half the
+    /// cube diagonal); accuracy does not improve with overlap (method.md §2.2) while the arcs per
+    /// sphere grow like κ⁶, so the smallest robust overlap is best. κ = 1.0 is avoided because the
+    /// (2,0,0) neighbours at 2Δx = hᵢ + hⱼ would be exactly tangent (a degenerate pair that jitter
+    /// switches on and off); at 1.05 the interacting neighbours are those within 2.1Δx (32 on a
+    /// cubic lattice: face, edge, corner and (2,0,0)), and the closure residual (≤ 2e-15) and the
+    /// interior-hole count (0) of the default 3-level target are verified by
+    /// `fvpm check --geometry` and tests/geometry_lattice.rs.
     pub kappa: f64,
     /// Lateral size (in x and in y) of the finest box, centred on x = y = 0, m [1.2e-4].
     pub fine_width: f64,
