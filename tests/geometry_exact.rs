@@ -23,6 +23,7 @@ fn two_equal_spheres_give_beta_pi_rho_squared() {
     let expect = (x[1] - x[0]) / d * (PI * rho2);
     let b = g.beta(&nb, 0);
     let rel = (b - expect).norm() / expect.norm();
+    eprintln!("VERIFY name=geometry.two_sphere_beta measured={rel:e} expected=0 tolerance=1e-14 unit=– cmp=lt test=two_equal_spheres_give_beta_pi_rho_squared");
     assert!(rel < 1e-14, "beta_12 = {b:?}, expected pi rho^2 e12 = {expect:?}, rel err {rel:e} > 1e-14");
 }
 
@@ -32,6 +33,7 @@ fn isolated_sphere_volume_is_ball_volume() {
     let mut v = Vec::new();
     g.volumes_into(&[Vec3::zeros()], &[2.0], &nb, &mut v);
     let expect = 4.0 / 3.0 * PI * 8.0;
+    eprintln!("VERIFY name=geometry.ball_volume measured={:e} expected={expect:e} tolerance=1e-13 unit=L³ cmp=rel_lt test=isolated_sphere_volume_is_ball_volume", v[0]);
     assert!((v[0] - expect).abs() < 1e-13 * expect, "V = {}, expected {expect}", v[0]);
 }
 
@@ -51,6 +53,7 @@ fn two_spheres_volumes_sum_to_union_volume() {
         / (12.0 * d);
     let union = 4.0 / 3.0 * PI * (r1.powi(3) + r2.powi(3)) - lens;
     let sum = v[0] + v[1];
+    eprintln!("VERIFY name=geometry.two_sphere_volume_sum measured={sum:e} expected={union:e} tolerance=1e-13 unit=L³ cmp=rel_lt test=two_spheres_volumes_sum_to_union_volume");
     assert!((sum - union).abs() < 1e-13 * union, "sum V = {sum}, union = {union}");
     let uv = g.union_volume(&x, &[r1, r2]);
     assert!((uv - union).abs() < 1e-13 * union, "free-surface union volume = {uv}, expected {union}");
@@ -72,6 +75,7 @@ fn closure_holds_to_round_off_on_random_cloud_with_unequal_radii() {
     let (x, h) = random_cloud(150, 7);
     let (g, nb) = geometry_of(&x, &h);
     let worst = (0..x.len()).map(|i| g.closure_residual(&nb, i)).fold(0.0, f64::max);
+    eprintln!("VERIFY name=geometry.closure_random_cloud measured={worst:e} expected=0 tolerance=1e-12 unit=– cmp=le test=closure_holds_to_round_off_on_random_cloud_with_unequal_radii");
     assert!(worst <= 1e-12, "max closure residual {worst:e} > 1e-12");
 }
 
@@ -83,6 +87,7 @@ fn volumes_sum_to_union_volume_on_random_cloud() {
     g.volumes_into(&x, &h, &nb, &mut v);
     let sum: f64 = v.iter().sum();
     let uv = g.union_volume(&x, &h);
+    eprintln!("VERIFY name=geometry.volume_sum_random_cloud measured={sum:e} expected={uv:e} tolerance=1e-11 unit=L³ cmp=rel_lt test=volumes_sum_to_union_volume_on_random_cloud");
     assert!((sum - uv).abs() < 1e-11 * uv, "sum V = {sum}, union (free surface) = {uv}");
     assert!(v.iter().all(|&vi| vi > 0.0));
 }

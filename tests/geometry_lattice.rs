@@ -46,6 +46,8 @@ fn moment_matrix_is_identity_on_regular_lattice() {
         let c = (n / 2) * n * n + (n / 2) * n + n / 2;
         let m = g.moment_matrix(&x, &v, &nb, c);
         let err = (m - Mat3::identity()).abs().max();
+        eprintln!("VERIFY name=geometry.moment_matrix_kappa_{kappa} measured={err:e} expected=0 tolerance=1e-12 unit=– cmp=lt test=moment_matrix_is_identity_on_regular_lattice");
+        eprintln!("VERIFY name=geometry.lattice_volume_kappa_{kappa} measured={:e} expected={:e} tolerance=1e-12 unit=m³ cmp=rel_lt test=moment_matrix_is_identity_on_regular_lattice", v[c], dx * dx * dx);
         assert!(err < 1e-12, "kappa {kappa}: |M - I|_max = {err:e} > 1e-12");
         // An interior particle of a regular lattice has volume dx^3 (exact, by symmetry).
         assert!(
@@ -64,6 +66,7 @@ fn closure_holds_on_jittered_lattice() {
     let h = vec![1.05 * dx; x.len()];
     let (g, nb, _) = solve(&x, &h);
     let worst = (0..x.len()).map(|i| g.closure_residual(&nb, i)).fold(0.0, f64::max);
+    eprintln!("VERIFY name=geometry.closure_jittered_lattice measured={worst:e} expected=0 tolerance=1e-12 unit=– cmp=le test=closure_holds_on_jittered_lattice");
     assert!(worst <= 1e-12, "max closure residual {worst:e} > 1e-12");
 }
 
@@ -87,6 +90,7 @@ fn default_three_level_target_has_closure_no_interior_holes_and_exact_volume_sum
     assert_eq!(p.len(), spec.count_per_level().iter().sum::<usize>());
     let (g, nb, v) = solve(&p.position, &p.support_radius);
     let worst = (0..p.len()).map(|i| g.closure_residual(&nb, i)).fold(0.0, f64::max);
+    eprintln!("VERIFY name=geometry.target_closure measured={worst:e} expected=0 tolerance=1e-12 unit=– cmp=le test=default_three_level_target_has_closure_no_interior_holes_and_exact_volume_sum");
     assert!(worst <= 1e-12, "max closure residual {worst:e} > 1e-12 over {} particles", p.len());
     // Interior: the support does not reach the block faces.
     let b = spec.boxes();
@@ -101,9 +105,11 @@ fn default_three_level_target_has_closure_no_interior_holes_and_exact_volume_sum
             holes += 1;
         }
     }
+    eprintln!("VERIFY name=geometry.target_interior_holes measured={holes} expected=0 tolerance=0 unit=particles cmp=le test=default_three_level_target_has_closure_no_interior_holes_and_exact_volume_sum");
     assert_eq!(holes, 0, "interior particles with a boundary vector (coverage holes)");
     let sum: f64 = v.iter().sum();
     let union = g.union_volume(&p.position, &p.support_radius);
+    eprintln!("VERIFY name=geometry.target_volume_sum measured={sum:e} expected={union:e} tolerance=1e-11 unit=m³ cmp=rel_le test=default_three_level_target_has_closure_no_interior_holes_and_exact_volume_sum");
     assert!((sum - union).abs() <= 1e-11 * union, "sum V = {sum:e}, union volume {union:e}");
     // The union contains the block (every ball covers its cell) and lies inside the block
     // grown by the largest protrusion h − Δx/2 of a ball beyond its cell's face.
@@ -221,6 +227,7 @@ fn gamma_agrees_with_monte_carlo_surface_quadrature() {
         let err = (exact - est).abs().max() / (area * 0.5 / (nsamp as f64).sqrt());
         worst = worst.max(err);
     }
+    eprintln!("VERIFY name=geometry.gamma_vs_monte_carlo measured={worst:e} expected=0 tolerance=5 unit=std.errors cmp=lt test=gamma_agrees_with_monte_carlo_surface_quadrature");
     assert!(worst < 5.0, "arc-method Γ differs from Monte Carlo by {worst:.2} standard errors (> 5)");
 }
 
@@ -254,5 +261,6 @@ fn volume_rate_matches_finite_difference_of_exact_volumes() {
         worst = worst.max((fd - rate[i]).abs() / dx.powi(3));
     }
     // Central difference: O(eps²) truncation plus round-off ~1e-16/eps.
+    eprintln!("VERIFY name=geometry.volume_rate_vs_fd measured={worst:e} expected=0 tolerance=1e-7 unit=– cmp=lt test=volume_rate_matches_finite_difference_of_exact_volumes");
     assert!(worst < 1e-7, "max |dV/dt − FD| / dx³ = {worst:e}");
 }

@@ -53,6 +53,7 @@ fn wave_speeds_match_values_txt() {
         (m.shear_wave_speed(), 3216.1, "c_shear"),
         (m.wave_speed(m.density0), 6128.9, "wave_speed(ρ0)"),
     ] {
+        eprintln!("VERIFY name=material.{} measured={got:e} expected={want:e} tolerance=0.05 unit=m/s cmp=abs_le test=wave_speeds_match_values_txt", what.replace('ρ', "rho"));
         assert!((got - want).abs() <= 0.05, "{what}: measured {got}, expected {want} ± 0.05 m/s");
     }
     assert_eq!(m.model_name(), "johnson-cook");
@@ -295,6 +296,10 @@ fn linear_hardening_uniaxial_strain_matches_closed_form() {
         let u = last.expect("n ≥ 1");
         let (sxx, syy, ep) = ustrain(target, g, k, 1098e6, 1092e6);
         let s_xx_cf = 2.0 / 3.0 * (sxx - syy);
+        eprintln!("VERIFY name=material.lh_uniaxial_strain_sxx_eps_{target} measured={:e} expected={s_xx_cf:e} tolerance=1e-10 unit=Pa cmp=rel_le test=linear_hardening_uniaxial_strain_matches_closed_form", s.0[0]);
+        if ep != 0.0 {
+            eprintln!("VERIFY name=material.lh_uniaxial_strain_eqps_eps_{target} measured={:e} expected={ep:e} tolerance=1e-10 unit=– cmp=rel_le test=linear_hardening_uniaxial_strain_matches_closed_form", st.eqps);
+        }
         assert!(rel(s.0[0], s_xx_cf) <= 1e-10, "ε = {target}: s_xx {} vs closed form {s_xx_cf} (rel 1e-10)", s.0[0]);
         assert!(rel(s.0[1], -0.5 * s_xx_cf) <= 1e-10, "ε = {target}: s_yy {} vs {}", s.0[1], -0.5 * s_xx_cf);
         if ep == 0.0 {
@@ -360,6 +365,7 @@ fn linear_hardening_uniaxial_stress_matches_closed_form() {
             sigma_xx = ub.stress_dev.0[0] - ub.pressure;
         }
         let (sig, ep, lat_cf) = ustress(target, e, nu, 1098e6, 1092e6);
+        eprintln!("VERIFY name=material.lh_uniaxial_stress_sxx_eps_{target} measured={sigma_xx:e} expected={sig:e} tolerance=1e-9 unit=Pa cmp=rel_le test=linear_hardening_uniaxial_stress_matches_closed_form");
         assert!(rel(sigma_xx, sig) <= 1e-9, "ε = {target}: σ_xx {sigma_xx} vs closed form {sig} (rel 1e-9)");
         if ep == 0.0 {
             assert!(st.eqps <= 1e-15, "ε = {target}: elastic, ε̄ᵖ = {} should be 0", st.eqps);
@@ -385,6 +391,16 @@ fn johnson_cook_flow_stress_matches_formula_at_tabulated_points() {
         (0.1, [1226.3, 1226.3, 1344.9, 1424.0, 1463.5], [1560.7, 1946.7, 2778.4, 3815.3, 4570.1]),
         (0.2, [1342.4, 1342.4, 1472.3, 1558.8, 1602.1], [1708.5, 2131.1, 3041.5, 4176.7, 5003.0]),
     ];
+    for (name, model, col) in [("jc", &jc, 1usize), ("cs", &cs, 2)] {
+        eprintln!(
+            "VERIFY name=material.{name}_flow_stress_table measured={:e} expected=0 tolerance=0.05 unit=MPa cmp=le test=johnson_cook_flow_stress_matches_formula_at_tabulated_points",
+            table
+                .iter()
+                .flat_map(|row| rates.iter().enumerate().map(move |(i, r)| (row.0, *r, if col == 1 { row.1[i] } else { row.2[i] })))
+                .map(|(ep, rate, want)| (model.flow_stress(ep, rate) / 1e6 - want).abs())
+                .fold(0.0f64, f64::max)
+        );
+    }
     for (ep, jcs, css) in table {
         for (i, rate) in rates.iter().enumerate() {
             let got = jc.flow_stress(ep, *rate) / 1e6;
@@ -510,11 +526,13 @@ fn rigid_rotation_produces_no_spurious_stress() {
     }
     let bound = (1.0 + 4.0 * (omega * dt).powi(2)).powf(n as f64 / 2.0) - 1.0;
     let drift = s.von_mises() / s0.von_mises() - 1.0;
+    eprintln!("VERIFY name=material.rigid_rotation_vm_drift measured={drift:e} expected=0 tolerance={:e} unit=– cmp=le test=rigid_rotation_produces_no_spurious_stress", bound * (1.0 + 1e-6));
     assert!((0.0..=bound * (1.0 + 1e-6)).contains(&drift), "σ_vm drift {drift} outside [0, {bound}]");
     let r = Mat3::identity() + k * theta.sin() + k * k * (1.0 - theta.cos());
     let rotated = r * c * r.transpose();
     let err = (s.to_matrix() - rotated).norm() / c.norm();
     let tol = bound + (2.0 * theta).powi(3) / (3.0 * (n as f64).powi(2));
+    eprintln!("VERIFY name=material.rigid_rotation_vs_rotated measured={err:e} expected=0 tolerance={:e} unit=– cmp=le test=rigid_rotation_produces_no_spurious_stress", tol * 1.01);
     assert!(err <= tol * 1.01, "‖s − R s₀ Rᵀ‖/‖s₀‖ = {err} exceeds {tol}");
 }
 
@@ -544,6 +562,8 @@ fn dienes_simple_shear_matches_closed_form() {
             s = m.update(&input(dt, m.density0, d, w), &s, &PlasticState::default()).expect("step").stress_dev;
         }
         let bound = (1.0 + h * h).powf(n as f64 / 2.0) - 1.0 + n as f64 * h.powi(3) / 3.0;
+        eprintln!("VERIFY name=material.dienes_sxy_gamma_{gamma:.4} measured={:e} expected={:e} tolerance={:e} unit=G cmp=abs_le test=dienes_simple_shear_matches_closed_form", s.0[3] / g, gamma.sin(), bound * 1.01);
+        eprintln!("VERIFY name=material.dienes_sxx_gamma_{gamma:.4} measured={:e} expected={:e} tolerance={:e} unit=G cmp=abs_le test=dienes_simple_shear_matches_closed_form", s.0[0] / g, 1.0 - gamma.cos(), bound * 1.01);
         for (got, exact, what) in [
             (s.0[3] / g, gamma.sin(), "s_xy/G"),
             (s.0[0] / g, 1.0 - gamma.cos(), "s_xx/G"),

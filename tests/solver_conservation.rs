@@ -29,6 +29,8 @@ fn mass_and_momentum_conserved_to_round_off_in_a_free_block() {
         s.step(&mut w, dt).expect("step");
     }
     let m1 = w.particles.total_mass();
+    eprintln!("VERIFY name=conservation.mass measured={:e} expected=0 tolerance=0 unit=– cmp=le test=mass_and_momentum_conserved_to_round_off_in_a_free_block", (m1 - m0).abs() / m0);
+    eprintln!("VERIFY name=conservation.momentum measured={:e} expected=0 tolerance=1e-13 unit=– cmp=lt test=mass_and_momentum_conserved_to_round_off_in_a_free_block", (w.particles.total_momentum() - p0).norm() / scale);
     assert_eq!(m0, m1, "mass must be exactly constant in the Lagrangian scheme");
     let dp = (w.particles.total_momentum() - p0).norm() / scale;
     assert!(dp < 1e-13, "momentum drift {dp:e} of Σ m|u| (> 1e-13)");
@@ -67,6 +69,9 @@ fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
         let e = Solver::kinetic_energy(&w) + s.elastic_energy(&w) + w.energy.flux_dissipation + w.energy.plastic_work;
         worst = worst.max((e - e0).abs() / e0);
     }
+    eprintln!("VERIFY name=conservation.energy_balance measured={worst:e} expected=0 tolerance=0.01 unit=– cmp=lt test=total_energy_balanced_within_one_percent_over_1000_elastic_steps");
+    eprintln!("VERIFY name=conservation.energy_dissipated measured={:e} expected=0 tolerance=0 unit=– cmp=gt test=total_energy_balanced_within_one_percent_over_1000_elastic_steps", w.energy.flux_dissipation / e0);
+    eprintln!("VERIFY name=conservation.energy_plastic_work measured={:e} expected=0 tolerance=0 unit=J cmp=le test=total_energy_balanced_within_one_percent_over_1000_elastic_steps", w.energy.plastic_work);
     assert!(w.energy.plastic_work == 0.0, "the vibration must stay elastic");
     assert!(w.energy.flux_dissipation > 0.0, "the Riemann flux must dissipate");
     assert!(
@@ -98,6 +103,12 @@ fn results_bitwise_identical_for_1_and_2_threads() {
     };
     let a = run(1);
     let b = run(2);
+    eprintln!(
+        "VERIFY name=determinism.threads_1_vs_2 measured={} expected=0 tolerance=0 unit=values cmp=le test=results_bitwise_identical_for_1_and_2_threads",
+        a.0.iter().zip(&b.0).flat_map(|(x, y)| x.iter().zip(y.iter())).filter(|(p, q)| p.to_bits() != q.to_bits()).count()
+            + a.1.iter().zip(&b.1).filter(|(x, y)| x != y).count()
+            + usize::from(a.2 != b.2)
+    );
     assert!(
         a.0.iter().zip(&b.0).all(|(x, y)| x.iter().zip(y.iter()).all(|(p, q)| p.to_bits() == q.to_bits())),
         "positions differ"

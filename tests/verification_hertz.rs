@@ -72,6 +72,9 @@ fn rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz() {
     let rel_t = (t_c - tc) / tc;
     let rel_f = (fpeak - fmax) / fmax;
     eprintln!("hertz: {n} particles, {steps} steps; t_c {t_c:.4e} vs {tc:.4e} ({rel_t:+.3}); F_max {fpeak:.2} vs {fmax:.2} N ({rel_f:+.3}); e = {e:.3}");
+    eprintln!("VERIFY name=hertz.contact_time measured={t_c:e} expected={tc:e} tolerance=0.05 unit=s cmp=rel_lt test=rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz");
+    eprintln!("VERIFY name=hertz.peak_force measured={fpeak:e} expected={fmax:e} tolerance=0.05 unit=N cmp=rel_lt test=rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz");
+    eprintln!("VERIFY name=hertz.restitution measured={e:e} expected=1 tolerance=0.95 unit=– cmp=ge test=rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz");
     assert!(rel_t.abs() < 0.05, "contact time {t_c:e} s vs Hertz {tc:e} s: {rel_t:+.3} (tolerance 5 %)");
     assert!(rel_f.abs() < 0.05, "peak force {fpeak} N vs Hertz {fmax} N: {rel_f:+.3} (tolerance 5 %)");
     assert!(e >= 0.95, "restitution {e:.3} < 0.95 for an elastic impact");

@@ -120,6 +120,9 @@ fn elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent() {
     let (e20, e40) = ((v20 - c) / c, (v40 - c) / c);
     let order = (e20 / e40).log2();
     eprintln!("phase speed: 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}) vs c_L {c:.1}; order {order:.2}");
+    eprintln!("VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0 unit=m/s cmp=info test=elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent");
+    eprintln!("VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt test=elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent");
+    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt test=elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent");
     assert!(
         e40.abs() < 0.01,
         "phase speed at 40 ppw {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e40:+.4} (tolerance 1 %)"
@@ -134,6 +137,9 @@ fn elastic_wave_dissipation_falls_with_resolution() {
     let (_, _, loss20) = packet(20.0, 2.0, 3);
     let dorder = (loss10 / loss20).log2();
     eprintln!("energy lost over 2 λ: 10 ppw {loss10:.4}, 20 ppw {loss20:.4}; dissipation order {dorder:.2}");
+    eprintln!("VERIFY name=waves.energy_loss_10ppw measured={loss10:e} expected=0 tolerance=0 unit=– cmp=info test=elastic_wave_dissipation_falls_with_resolution");
+    eprintln!("VERIFY name=waves.energy_loss_20ppw measured={loss20:e} expected=0 tolerance={loss10:e} unit=– cmp=lt test=elastic_wave_dissipation_falls_with_resolution");
+    eprintln!("VERIFY name=waves.dissipation_order measured={dorder:e} expected=2 tolerance=1 unit=– cmp=gt test=elastic_wave_dissipation_falls_with_resolution");
     assert!(
         loss20 > 0.0 && loss20 < loss10,
         "dissipation must fall with resolution: {loss10} (10 ppw) vs {loss20} (20 ppw)"
@@ -172,5 +178,6 @@ fn odd_even_velocity_mode_decays() {
     }
     let a1 = mode(&w);
     eprintln!("odd-even amplitude {a0:.3} -> {a1:.3e} after 100 steps");
+    eprintln!("VERIFY name=waves.odd_even_decay measured={:e} expected=0 tolerance=0.1 unit=– cmp=lt test=odd_even_velocity_mode_decays", a1.abs() / a0);
     assert!(a1.abs() < 0.1 * a0, "odd–even mode amplitude {a1:e} after 100 steps (start {a0}): not damped by 10×");
 }
