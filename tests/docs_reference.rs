@@ -119,7 +119,8 @@ fn field_docs(src: &str, name: &str) -> Vec<(String, String)> {
         } else if let Some(rest) = t.strip_prefix("pub ") {
             let field = rest.split(':').next().unwrap_or("").trim().to_owned();
             assert!(!doc.is_empty(), "field `{name}::{field}` has no doc comment (src/case/mod.rs)");
-            out.push((field, doc.join(" ")));
+            // Markdown escapes (`\[3\]`, kept so that rustdoc does not read a link) are plain text here.
+            out.push((field, doc.join(" ").replace("\\[", "[").replace("\\]", "]")));
             doc.clear();
         } else if !t.starts_with("#[") && !t.is_empty() {
             doc.clear();

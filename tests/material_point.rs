@@ -562,8 +562,8 @@ fn dienes_simple_shear_matches_closed_form() {
             s = m.update(&input(dt, m.density0, d, w), &s, &PlasticState::default()).expect("step").stress_dev;
         }
         let bound = (1.0 + h * h).powf(n as f64 / 2.0) - 1.0 + n as f64 * h.powi(3) / 3.0;
-        eprintln!("VERIFY name=material.dienes_sxy_gamma_{gamma:.4} measured={:e} expected={:e} tolerance={:e} unit=G cmp=abs_le test=dienes_simple_shear_matches_closed_form", s.0[3] / g, gamma.sin(), bound * 1.01);
-        eprintln!("VERIFY name=material.dienes_sxx_gamma_{gamma:.4} measured={:e} expected={:e} tolerance={:e} unit=G cmp=abs_le test=dienes_simple_shear_matches_closed_form", s.0[0] / g, 1.0 - gamma.cos(), bound * 1.01);
+        eprintln!("VERIFY name=material.dienes_sxy_gamma_{gamma:.4} measured={:e} expected={:e} tolerance={:e} unit=– cmp=abs_le test=dienes_simple_shear_matches_closed_form", s.0[3] / g, gamma.sin(), bound * 1.01);
+        eprintln!("VERIFY name=material.dienes_sxx_gamma_{gamma:.4} measured={:e} expected={:e} tolerance={:e} unit=– cmp=abs_le test=dienes_simple_shear_matches_closed_form", s.0[0] / g, 1.0 - gamma.cos(), bound * 1.01);
         for (got, exact, what) in [
             (s.0[3] / g, gamma.sin(), "s_xy/G"),
             (s.0[0] / g, 1.0 - gamma.cos(), "s_xx/G"),

@@ -197,13 +197,13 @@ pub struct ResolvedCase {
 #[serde(deny_unknown_fields)]
 pub struct Target {
     /// Material file stem in `materials/` (a plain file stem, no path separators)
-    /// [`"ti-6al-4v"`].
+    /// \[`"ti-6al-4v"`\].
     pub material: String,
-    /// Constitutive model: one of [`MODEL_NAMES`] [`"johnson-cook"`].
+    /// Constitutive model: one of [`MODEL_NAMES`] \[`"johnson-cook"`\].
     pub model: String,
     /// Particle spacing Δx₀ of the finest level, m [5.3e-6, the study's converged resolution].
     pub finest_spacing: f64,
-    /// Number of refinement levels, 1 to [`MAX_LEVELS`]; level l has spacing 2ˡ·Δx₀ [3].
+    /// Number of refinement levels, 1 to [`MAX_LEVELS`]; level l has spacing 2ˡ·Δx₀ \[3\].
     pub levels: u32,
     /// Support radius factor κ: h = κ·Δx, dimensionless, in [[`KAPPA_MIN`], [`KAPPA_MAX`]]
     /// [1.05]. Spheres of radius h around lattice points cover space only for κ ≥ √3/2 (half the
@@ -214,11 +214,11 @@ pub struct Target {
     pub fine_width: f64,
     /// Depth of the finest box below the surface z = 0, m [5.0e-5].
     pub fine_depth: f64,
-    /// Layers of each coarser level around the next finer box, on the four sides and below [6].
+    /// Layers of each coarser level around the next finer box, on the four sides and below \[6\].
     pub buffer_layers: u32,
-    /// Bottom layers of the coarsest level whose velocity is prescribed to zero [1].
+    /// Bottom layers of the coarsest level whose velocity is prescribed to zero \[1\].
     pub fixed_layers: u32,
-    /// Outer layers of the coarsest level (sides and bottom) that absorb outgoing waves [2].
+    /// Outer layers of the coarsest level (sides and bottom) that absorb outgoing waves \[2\].
     pub damping_layers: u32,
     /// Damping rate in the absorbing layers, 1/s; 0 = automatic (chosen by the solver from the
     /// wave transit time of the layers) [0.0].
@@ -265,9 +265,9 @@ pub struct Erodent {
     pub angle_deg: f64,
     /// Coulomb friction coefficient μ between sphere and target, ≥ 0 [0.5].
     pub friction: f64,
-    /// Number of impacts, ≥ 1 [200].
+    /// Number of impacts, ≥ 1 \[200\].
     pub impacts: u32,
-    /// Seed of the impact-point sequence [1].
+    /// Seed of the impact-point sequence \[1\].
     pub seed: u64,
     /// Impact points are uniform in a disc of this diameter around the origin on the surface,
     /// m, ≥ 0 [4.0e-5].
@@ -302,9 +302,9 @@ impl Default for Erodent {
 pub struct Numerics {
     /// Courant number of the acoustic time step Δt = cfl·Δx/(c_L + v), in (0, 1] [0.3].
     pub cfl: f64,
-    /// Steps between frames of `fields.vtkhdf`; 0 = one frame at the end of each impact [0].
+    /// Steps between frames of `fields.vtkhdf`; 0 = one frame at the end of each impact \[0\].
     pub output_interval: u64,
-    /// Multiplier k_p ≥ 1 of the Hertz-based penalty stiffness [100]. Large enough that the
+    /// Multiplier k_p ≥ 1 of the Hertz-based penalty stiffness \[100\]. Large enough that the
     /// per-particle penalty overlap is a small fraction of the indentation (the target's own
     /// deformation carries the compliance; `max_penalty_overlap_m` in impacts.csv shows it);
     /// with k_p = 1 the penalty alone would absorb about half the Hertz indentation.
@@ -319,7 +319,7 @@ pub struct Numerics {
     /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
     /// the measured error against exact every-step geometry.
     pub geometry_tolerance: f64,
-    /// Worker threads of the solver's pool; 0 = all cores [0].
+    /// Worker threads of the solver's pool; 0 = all cores \[0\].
     pub threads: usize,
 }
 
@@ -343,7 +343,7 @@ impl Default for Numerics {
 #[serde(deny_unknown_fields)]
 pub struct Steady {
     /// Fewest impacts in the steady part before a rate is reported, ≥ 2 (a slope needs two
-    /// points) [20].
+    /// points) \[20\].
     pub min_impacts: u32,
     /// Stop the run once the rate is steady and its confidence interval is settled [false].
     pub early_stop: bool,

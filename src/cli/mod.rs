@@ -70,7 +70,7 @@ pub enum Command {
 pub struct RunArgs {
     /// Case file; without it the built-in quickstart case runs.
     pub case: Option<PathBuf>,
-    /// Output folder [default: ./fvpm-out/<case file stem>, ./fvpm-out/quickstart].
+    /// Output folder [default: ./fvpm-out/STEM, STEM the case file's stem; ./fvpm-out/quickstart without a case].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Solver threads, overriding numerics.threads (0 = all cores).
@@ -150,7 +150,7 @@ pub struct CheckArgs {
 pub struct SweepArgs {
     /// Sweep file (a base case plus the axes to vary).
     pub sweep: PathBuf,
-    /// Output folder [default: ./fvpm-out/<sweep file stem>].
+    /// Output folder [default: ./fvpm-out/STEM, STEM the sweep file's stem].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Cases run at the same time, each with ⌊threads / jobs⌋ solver threads (≥ 1).
@@ -181,7 +181,7 @@ pub struct CorrelationsArgs {
     /// Erodent diameter, m [1.0e-4].
     #[arg(long, value_name = "M", conflicts_with = "run")]
     pub diameter: Option<f64>,
-    /// Erodent density, kg/m³ [3100].
+    /// Erodent density, kg/m³ [3100.0].
     #[arg(long, value_name = "KG_PER_M3", conflicts_with = "run")]
     pub density: Option<f64>,
     /// A finished run's folder: evaluate the models for each recorded impact (erodent from
