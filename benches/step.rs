@@ -13,7 +13,8 @@ use fvpm::solver::{Solver, SolverParams, World};
 
 fn setup(dx: f64, width: f64, depth: f64) -> (World, Solver) {
     let text = library::embedded_material("ti-6al-4v").expect("material");
-    let mat = library::load_material_str(text, "ti-6al-4v.toml", ModelName::JohnsonCook, &toml::Table::new()).expect("material");
+    let mat = library::load_material_str(text, "ti-6al-4v.toml", ModelName::JohnsonCook, &toml::Table::new())
+        .expect("material");
     let spec = TargetSpec {
         finest_spacing: dx,
         levels: 2,
@@ -33,7 +34,13 @@ fn setup(dx: f64, width: f64, depth: f64) -> (World, Solver) {
     let params = SolverParams { geometry_tolerance: 0.002, ..Default::default() };
     let mut world = World { particles: spec.build(), ..Default::default() };
     let mut solver = Solver::new(params, mat, contact, &mut world);
-    let top = world.particles.position.iter().zip(&world.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
+    let top = world
+        .particles
+        .position
+        .iter()
+        .zip(&world.particles.support_radius)
+        .map(|(x, h)| x.z + h)
+        .fold(f64::MIN, f64::max);
     let a = 45f64.to_radians();
     let mut s = RigidSphere::new(Vec3::new(0.0, 0.0, top + 50e-6 - 0.5e-6), 100e-6, 3100.0);
     s.velocity = Vec3::new(a.cos(), 0.0, -a.sin()) * 55.0;

@@ -36,9 +36,10 @@ fn amortised_geometry_error_stays_below_its_tolerance() {
     let vol_err = (0..pt.len()).map(|i| ((pt.volume[i] - v_exact[i]) / v_exact[i]).abs()).fold(0.0, f64::max);
     let closure = (0..pt.len()).map(|i| s.geometry.closure_residual(&nb, i)).fold(0.0, f64::max);
     let maxdisp = pt.position.iter().zip(&pt.velocity).map(|(_, v)| v.norm()).fold(0.0, f64::max) * w.time / dx;
-    eprintln!(
-        "VERIFY name=amortised_geometry tol={tol} evaluations={ratio:.3} max_volume_error={vol_err:.3e} max_closure_residual={closure:.3e} travel={maxdisp:.2}dx"
-    );
+    eprintln!("amortised geometry: tol {tol}, evaluations {ratio:.3}, travel {maxdisp:.2} dx");
+    let t = "amortised_geometry_error_stays_below_its_tolerance";
+    eprintln!("VERIFY name=amortised_geometry.volume_error measured={vol_err:e} expected=0 tolerance={tol} unit=– cmp=abs_lt test={t}");
+    eprintln!("VERIFY name=amortised_geometry.closure_residual measured={closure:e} expected=0 tolerance={tol} unit=– cmp=abs_lt test={t}");
     assert!(maxdisp > 0.05, "the test must deform the block: max travel {maxdisp} dx");
     assert!(ratio < 0.9, "amortisation did not skip work: {ratio}");
     assert!(vol_err < tol, "volume drift {vol_err:e} ≥ tolerance {tol}");
