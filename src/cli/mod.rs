@@ -222,7 +222,7 @@ pub fn dispatch(cli: &Cli) -> Result<(), FvpmError> {
     match &cli.command {
         Command::Run(args) => run::run_command(args, cli.verbosity()),
         Command::Check(args) => check::check_command(args),
-        Command::Sweep(args) => sweep::sweep_command(args),
+        Command::Sweep(args) => sweep::sweep_command(args, cli.verbosity()),
         Command::Correlations(args) => correlations::correlations_command(args),
     }
 }

@@ -12,10 +12,11 @@ use crate::run::sweep_runner::{run_sweep, SweepOptions};
 /// ones are skipped and interrupted ones resumed. Exit 1 (an `Err`) when any case failed, after
 /// every other case ran and `DIR/sweep.csv` was written; 0 otherwise, also when interrupted by a
 /// signal (the sweep resumes when run again).
-pub(crate) fn sweep_command(args: &SweepArgs) -> Result<(), FvpmError> {
+pub(crate) fn sweep_command(args: &SweepArgs, verbosity: i8) -> Result<(), FvpmError> {
     let sweep = load_sweep(&args.sweep)?;
     let jobs = usize::try_from(args.jobs).unwrap_or(1);
-    let opts = SweepOptions::new(args.out_dir(), &args.sweep, jobs);
+    let mut opts = SweepOptions::new(args.out_dir(), &args.sweep, jobs);
+    opts.verbosity = verbosity;
     let report = run_sweep(&sweep, &opts)?;
     let failed = report.failed_names(&sweep);
     if !failed.is_empty() {
