@@ -195,6 +195,7 @@ impl Simulation {
                     fields.write_step(self.state.world.time, &self.state.world.particles)?;
                     self.state.steps_since_frame = 0;
                 }
+                self.restart_solver();
                 self.write_checkpoint(start)?;
                 self.write_summary(RunStatus::Running, None, start, particle_steps)?;
                 progress.impact_done(self.state.impacts.last());
@@ -297,6 +298,18 @@ impl Simulation {
                 true
             }
         }
+    }
+
+    /// Rebuilds the solver from the world alone, exactly as `--resume` does from the checkpoint
+    /// about to be written: fresh neighbour lists, exact geometry and volumes at the current
+    /// positions, amortisation state and domain radius from scratch. The solver's history
+    /// (geometry amortisation references, neighbour build positions) is not in the checkpoint,
+    /// so without this a run resumed from an impact-boundary checkpoint would continue from
+    /// other geometry than the uninterrupted run and differ in the last bits.
+    fn restart_solver(&mut self) {
+        let s = &self.solver;
+        let (params, material, contact) = (s.params.clone(), s.material.clone(), s.contact);
+        self.solver = Solver::new(params, material, contact, &mut self.state.world);
     }
 
     fn write_checkpoint(&mut self, _start: Instant) -> Result<(), FvpmError> {
