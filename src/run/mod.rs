@@ -302,14 +302,17 @@ impl Simulation {
 
     /// Rebuilds the solver from the world alone, exactly as `--resume` does from the checkpoint
     /// about to be written: fresh neighbour lists, exact geometry and volumes at the current
-    /// positions, amortisation state and domain radius from scratch. The solver's history
+    /// positions, amortisation state from scratch (the domain radius is kept). The solver's history
     /// (geometry amortisation references, neighbour build positions) is not in the checkpoint,
     /// so without this a run resumed from an impact-boundary checkpoint would continue from
     /// other geometry than the uninterrupted run and differ in the last bits.
     fn restart_solver(&mut self) {
         let s = &self.solver;
         let (params, material, contact) = (s.params.clone(), s.material.clone(), s.contact);
+        let domain_radius = s.domain_radius;
         self.solver = Solver::new(params, material, contact, &mut self.state.world);
+        // The allowed domain stays the one of the initial target (setup::prepare does the same).
+        self.solver.domain_radius = domain_radius;
     }
 
     fn write_checkpoint(&mut self, _start: Instant) -> Result<(), FvpmError> {

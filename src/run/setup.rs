@@ -132,6 +132,7 @@ pub fn prepare(
     let params = solver_params(&case, &mat);
     let contact = contact_params(&case, &mat);
     let relax = relaxation_damping(&case, &mat);
+    let fresh = target_spec(&case).build();
     let state = if resume {
         let ck = out.checkpoint();
         let bad = |reason: String| FvpmError::Input(InputError::new(ck.display().to_string(), "--resume", reason));
@@ -143,14 +144,20 @@ pub fn prepare(
         if particles.len() != st.world.acceleration.len() {
             return Err(bad("particle count and state disagree".into()));
         }
+        check_checkpoint_matches_case(&particles, st.world.failures.len(), &fresh).map_err(bad)?;
         st.world.particles = particles;
         st
     } else {
-        let world = World { particles: target_spec(&case).build(), ..Default::default() };
-        fresh_state(world)
+        fresh_state(World { particles: fresh.clone(), ..Default::default() })
     };
     let mut state = state;
-    let solver = Solver::new(params, mat, contact, &mut state.world);
+    let mut solver = Solver::new(params, mat, contact, &mut state.world);
+    // The allowed domain is the one of the case's initial target (as in a fresh run), not of
+    // the checkpoint's positions: otherwise a run that failed because a particle left the
+    // domain would, resumed, take that particle's position as the new extent and go on.
+    // Same formula as `Solver::new`.
+    let extent = fresh.position.iter().map(|x| x.norm()).fold(0.0, f64::max);
+    solver.domain_radius = 10.0 * extent.max(1e-9);
     let text = case.to_toml_string()?;
     crate::io::atomic::write_atomic(&out_dir.join("case.toml"), text.as_bytes())?;
     let points = impacts::impact_points(case.erodent.seed, case.erodent.impacts as usize, case.erodent.spot_diameter);
@@ -171,4 +178,38 @@ pub fn prepare(
         verbosity,
         max_steps: None,
     })
+}
+
+/// Checks that a checkpoint's particles come from the target of this case: every particle
+/// removed since the start has a failure record, so the checkpoint's particles plus its
+/// failure records must be the case's initial particle count, and each particle must exist
+/// in the case's initial target with the same level, spacing and fixed flag.
+fn check_checkpoint_matches_case(
+    particles: &crate::particles::Particles,
+    removed: usize,
+    fresh: &crate::particles::Particles,
+) -> Result<(), String> {
+    let (n, n0) = (particles.len(), fresh.len());
+    if n + removed != n0 {
+        return Err(format!(
+            "checkpoint is from another case: it has {n} particles and {removed} removed, \
+             this case's target has {n0}"
+        ));
+    }
+    let index: std::collections::HashMap<u64, usize> = fresh.id.iter().enumerate().map(|(i, id)| (*id, i)).collect();
+    for i in 0..n {
+        let id = particles.id[i];
+        let same = index.get(&id).is_some_and(|&k| {
+            fresh.level[k] == particles.level[i]
+                && fresh.spacing[k].to_bits() == particles.spacing[i].to_bits()
+                && fresh.fixed[k] == particles.fixed[i]
+        });
+        if !same {
+            return Err(format!(
+                "checkpoint is from another case: particle {id} (level {}, spacing {:e} m) is not in this case's target",
+                particles.level[i], particles.spacing[i]
+            ));
+        }
+    }
+    Ok(())
 }
