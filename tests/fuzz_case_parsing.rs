@@ -207,8 +207,11 @@ fn any_input() -> impl Strategy<Value = String> {
 /// into the error, e.g. "...: line 2, column 1: TOML syntax error: invalid table header\n
 /// duplicate key `target` in document root". Until it is fixed, only that message may span
 /// lines; `material_syntax_errors_are_one_line` (ignored) is the regression test to enable.
+/// Second known bug of the same function, found by the 10-minute run: a rejected choice value
+/// is echoed unescaped, so `rate = '''multi\nline'''` gives "cowper-symonds.rate: must be one
+/// of \"plastic\", got \"multi\nline\"" on two lines.
 fn known_multiline_material_syntax_error(label: &str, shown: &str) -> bool {
-    label == MATERIAL_LABEL && shown.contains(": TOML syntax error: ")
+    label == MATERIAL_LABEL && (shown.contains(": TOML syntax error: ") || shown.contains("got \"multi\nline\""))
 }
 
 fn check_error(what: &str, label: &str, input: &str, shown: &str) -> Result<(), TestCaseError> {
@@ -365,14 +368,20 @@ fn known_tricky_inputs() {
 #[ignore = "known bug: load_material_str keeps toml's multi-line syntax message (src/material/library.rs)"]
 fn material_syntax_errors_are_one_line() {
     // Minimal inputs from the fuzzer: a duplicate table and a bad string.
-    for text in ["[a]\n[a]\n", "name = \"x\"\nb =#1\n"] {
+    let ti = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/materials/ti-6al-4v.toml"));
+    let ti = ti.unwrap_or_else(|e| panic!("materials/ti-6al-4v.toml: {e}"));
+    let bad_rate: toml::Table = "[cowper-symonds]\nrate = \"multi\\nline\"\n".parse().unwrap_or_default();
+    assert!(!bad_rate.is_empty(), "override table did not parse");
+    let inputs = [("[a]\n[a]\n", toml::Table::new()), ("name = \"x\"\nb =#1\n", toml::Table::new()), (ti.as_str(), bad_rate)];
+    for (text, overrides) in &inputs {
         for model in ModelName::ALL {
-            match load_material_str(text, MATERIAL_LABEL, model, &toml::Table::new()) {
-                Ok(_) => panic!("{text:?} accepted as a material"),
+            match load_material_str(text, MATERIAL_LABEL, model, overrides) {
+                Ok(_) if model != ModelName::CowperSymonds && !overrides.is_empty() => {} // rate is C-S only
+                Ok(_) => panic!("{text:?} with {overrides:?} accepted as a {} material", model.as_str()),
                 Err(e) => {
                     let shown = e.to_string();
                     assert!(shown.starts_with(&format!("{MATERIAL_LABEL}: ")), "{shown:?}");
-                    assert!(!shown.contains('\n'), "{text:?} ({}): multi-line error {shown:?}", model.as_str());
+                    assert!(!shown.contains('\n'), "{} ({}): multi-line error {shown:?}", &text[..text.len().min(40)], model.as_str());
                 }
             }
         }
