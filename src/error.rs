@@ -16,9 +16,12 @@ pub struct InputError {
 }
 
 impl InputError {
-    /// Builds an error from its three parts.
+    /// Builds an error from its three parts. The key and reason are folded onto one line
+    /// (whitespace runs, newlines included, become one space): the contract is one stderr line.
     pub fn new(file: impl Into<String>, key: impl Into<String>, reason: impl Into<String>) -> Self {
-        InputError { file: file.into(), key: key.into(), reason: reason.into() }
+        let fold =
+            |s: String| if s.contains(['\n', '\r']) { s.split_whitespace().collect::<Vec<_>>().join(" ") } else { s };
+        InputError { file: file.into(), key: fold(key.into()), reason: fold(reason.into()) }
     }
 }
 

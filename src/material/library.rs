@@ -191,7 +191,7 @@ fn check_schema(table: &toml::Table, path: &str) -> Result<(), (String, String)>
             (Kind::Choice(choices), toml::Value::String(s)) => {
                 if !choices.contains(&s.as_str()) {
                     let list: Vec<String> = choices.iter().map(|c| format!("\"{c}\"")).collect();
-                    return Err((full, format!("must be one of {}, got \"{s}\"", list.join(", "))));
+                    return Err((full, format!("must be one of {}, got {s:?}", list.join(", "))));
                 }
             }
             (Kind::Table, toml::Value::Table(sub)) => check_schema(sub, &full)?,
