@@ -147,6 +147,10 @@ impl Simulation {
             w.write_step(self.state.world.time, &self.state.world.particles)?;
             w
         };
+        if !self.out.checkpoint().exists() {
+            // A stop before the first impact ends resumes from here.
+            self.write_checkpoint(start)?;
+        }
         let n_impacts = self.case.erodent.impacts as usize;
         let mut progress = crate::cli::progress::Progress::new(self.verbosity, n_impacts);
         let mut session_steps = 0u64;
@@ -160,7 +164,14 @@ impl Simulation {
                 self.begin_impact(next);
             }
             if self.stop.load(Ordering::Relaxed) || self.max_steps.is_some_and(|m| session_steps >= m) {
-                self.write_checkpoint(start)?;
+                // With exact geometry every step the state inside an impact is complete and is
+                // checkpointed. With the amortised geometry the solver also holds Γ of earlier
+                // configurations, which `--resume` cannot restore bit for bit, so the checkpoint
+                // of the last impact boundary is kept and the partial impact is redone: resume
+                // stays bitwise identical to an uninterrupted run either way.
+                if self.solver.params.geometry_tolerance == 0.0 || self.state.current.is_none() {
+                    self.write_checkpoint(start)?;
+                }
                 self.write_summary(RunStatus::Running, None, start, particle_steps)?;
                 return Ok(RunOutcome::Interrupted);
             }
