@@ -388,7 +388,7 @@ fn wait_with_timeout(child: &mut Child, what: &str, limit: Duration) -> Option<i
     }
 }
 
-fn run_args<'a>(out: &'a str, resume: bool) -> Vec<&'a str> {
+fn run_args(out: &str, resume: bool) -> Vec<&str> {
     let mut a = vec!["run", TINY4, "--out", out, "-q"];
     if resume {
         a.push("--resume");
