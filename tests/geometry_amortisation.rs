@@ -37,9 +37,8 @@ fn amortised_geometry_error_stays_below_its_tolerance() {
     let closure = (0..pt.len()).map(|i| s.geometry.closure_residual(&nb, i)).fold(0.0, f64::max);
     let maxdisp = pt.position.iter().zip(&pt.velocity).map(|(_, v)| v.norm()).fold(0.0, f64::max) * w.time / dx;
     eprintln!("amortised geometry: tol {tol}, evaluations {ratio:.3}, travel {maxdisp:.2} dx");
-    let t = "amortised_geometry_error_stays_below_its_tolerance";
-    eprintln!("VERIFY name=amortised_geometry.volume_error measured={vol_err:e} expected=0 tolerance={tol} unit=– cmp=abs_lt test={t}");
-    eprintln!("VERIFY name=amortised_geometry.closure_residual measured={closure:e} expected=0 tolerance={tol} unit=– cmp=abs_lt test={t}");
+    eprintln!("VERIFY name=amortised_geometry.volume_error measured={vol_err:e} expected=0 tolerance={tol} unit=– cmp=abs_lt test=amortised_geometry_error_stays_below_its_tolerance");
+    eprintln!("VERIFY name=amortised_geometry.closure_residual measured={closure:e} expected=0 tolerance={tol} unit=– cmp=abs_lt test=amortised_geometry_error_stays_below_its_tolerance");
     assert!(maxdisp > 0.05, "the test must deform the block: max travel {maxdisp} dx");
     assert!(ratio < 0.9, "amortisation did not skip work: {ratio}");
     assert!(vol_err < tol, "volume drift {vol_err:e} ≥ tolerance {tol}");

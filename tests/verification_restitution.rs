@@ -60,9 +60,8 @@ fn restitution_falls_with_velocity_within_elastic_plastic_theory_band() {
     for (v, lo, hi) in band {
         let (e, n, steps) = restitution(v);
         eprintln!("restitution at {v} m/s: {e:.4} in [{lo}, {hi}] ({n} particles, {steps} steps)");
-        let t = "restitution_falls_with_velocity_within_elastic_plastic_theory_band";
-        eprintln!("VERIFY name=restitution.{v}mps.above_thornton measured={e:e} expected={lo} tolerance={lo} unit=– cmp=gt test={t}");
-        eprintln!("VERIFY name=restitution.{v}mps.below_johnson measured={e:e} expected={hi} tolerance={hi} unit=– cmp=lt test={t}");
+        eprintln!("VERIFY name=restitution.{v}mps.above_thornton measured={e:e} expected={lo} tolerance={lo} unit=– cmp=gt test=restitution_falls_with_velocity_within_elastic_plastic_theory_band");
+        eprintln!("VERIFY name=restitution.{v}mps.below_johnson measured={e:e} expected={hi} tolerance={hi} unit=– cmp=lt test=restitution_falls_with_velocity_within_elastic_plastic_theory_band");
         assert!(e > lo && e < hi, "e({v} m/s) = {e:.3} outside [Thornton {lo}, Johnson {hi}]");
         assert!(e < last, "restitution must fall with velocity: e({v}) = {e:.3} after {last:.3}");
         last = e;
