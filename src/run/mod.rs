@@ -329,9 +329,14 @@ impl Simulation {
         let s = &self.solver;
         let (params, material, contact) = (s.params.clone(), s.material.clone(), s.contact);
         let domain_radius = s.domain_radius;
+        let times = s.times;
+        let (evaluated, offered) = s.geometry_evaluation_counts();
         self.solver = Solver::new(params, material, contact, &mut self.state.world);
         // The allowed domain stays the one of the initial target (setup::prepare does the same).
         self.solver.domain_radius = domain_radius;
+        // Diagnostics accumulate over the run (the rebuild's own evaluation is not counted).
+        self.solver.times = times;
+        self.solver.set_geometry_evaluation_counts(evaluated, offered);
     }
 
     fn write_checkpoint(&mut self, _start: Instant) -> Result<(), FvpmError> {

@@ -333,6 +333,17 @@ impl Solver {
         }
     }
 
+    /// Sphere evaluations done and offered so far (the amortisation counters).
+    pub fn geometry_evaluation_counts(&self) -> (u64, u64) {
+        (self.amort.evaluated, self.amort.offered)
+    }
+
+    /// Restores the amortisation counters (a solver rebuilt mid-run keeps the run's totals).
+    pub fn set_geometry_evaluation_counts(&mut self, evaluated: u64, offered: u64) {
+        self.amort.evaluated = evaluated;
+        self.amort.offered = offered;
+    }
+
     /// Geometry update of a step of size `dt` (amortised when `geometry_tolerance > 0`).
     fn refresh(&mut self, world: &mut World, step_dt: Option<f64>) -> bool {
         let p = &mut world.particles;
