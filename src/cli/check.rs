@@ -9,46 +9,69 @@ use crate::case::{self, ResolvedCase};
 use crate::error::FvpmError;
 
 /// Runs `fvpm check`: loads and validates the case and prints the report on stdout.
+/// `writeln!` into the report buffer (formatting into a `String` cannot fail).
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+/// Writes the report to stdout; a closed pipe (`fvpm check … | head`) is not an error.
+fn emit(text: &str) -> Result<(), FvpmError> {
+    use std::io::Write as _;
+    let mut stdout = std::io::stdout().lock();
+    match stdout.write_all(text.as_bytes()).and_then(|_| stdout.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(FvpmError::Io { path: "stdout".into(), reason: e.to_string() }),
+    }
+}
+
 pub(crate) fn check_command(args: &CheckArgs) -> Result<(), FvpmError> {
     let resolved = case::load_case(&args.case)?;
     let label = args.case.display().to_string();
     // The material (with the case's overrides) must load: its errors are input errors too.
     let mat = crate::run::setup::load_material(&resolved, Some(&args.case), &label)?;
     let spec = crate::run::setup::target_spec(&resolved);
+    let mut out = String::new();
     if args.geometry {
         let r = crate::diagnostics::geometry_report(&spec);
         if args.json {
             let j = serde_json::to_string(&r).map_err(|e| FvpmError::Run(e.to_string()))?;
-            println!("{j}");
+            outln!(out, "{j}");
         } else {
-            println!("particles {}", r.particles);
-            println!("pairs {}", r.pairs);
-            println!(
+            outln!(out, "particles {}", r.particles);
+            outln!(out, "pairs {}", r.pairs);
+            outln!(
+                out,
                 "max closure residual {:e} (|sum_j beta_ij + beta_b_i| / sum_j |beta_ij|)",
                 r.max_closure_residual
             );
-            println!("interior particles with a boundary vector (coverage holes) {}", r.interior_holes);
-            println!(
+            outln!(out, "interior particles with a boundary vector (coverage holes) {}", r.interior_holes);
+            outln!(
+                out,
                 "sum V_i {:e} m3, target (union of supports) {:e} m3, relative difference {:e}; block of cells {:e} m3",
                 r.volume_sum_m3,
                 r.target_volume_m3,
                 (r.volume_sum_m3 - r.target_volume_m3) / r.target_volume_m3,
                 r.block_volume_m3
             );
-            println!(
+            outln!(
+                out,
                 "geometry {:.1} us per particle ({:.0} arcs per sphere, {} threads)",
                 r.geometry_us_per_particle,
                 r.mean_arcs,
                 rayon::current_num_threads()
             );
         }
-        return Ok(());
+        return emit(&out);
     }
-    print!("{}", report(&resolved, &label)?);
+    out.push_str(&report(&resolved, &label)?);
     for line in material_lines(&resolved, &mat, &spec) {
-        println!("# {line}");
+        outln!(out, "# {line}");
     }
-    Ok(())
+    emit(&out)
 }
 
 /// Report lines that need the material and the lattice: exact particle counts, Δt and the
