@@ -515,24 +515,9 @@ fn sigterm_stops_with_exit_0_a_running_status_and_a_checkpoint_that_resumes() {
     assert_eq!(code, Some(0), "resume after SIGTERM: {err}");
     let done = read_summary(&out).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((done.status, done.n_impacts), (RunStatus::Completed, 4));
-    // Impacts finished before the stop are the reference's, bit for bit. (A stop inside an
-    // impact resumes with freshly evaluated geometry, so later impacts agree only to the
-    // geometry amortisation tolerance: the amortisation state is not in the checkpoint.)
+    // A stop inside an impact keeps the last impact-boundary checkpoint (the amortised geometry
+    // is not in the checkpoint), so the resumed run redoes that impact and the whole result is
+    // the reference's, bit for bit.
     let text = read(&out.join("impacts.csv"));
-    let same: Vec<(&str, &str)> = text.lines().zip(reference_csv.lines()).take(1 + summary.n_impacts).collect();
-    for (k, (a, b)) in same.iter().enumerate() {
-        assert_eq!(a, b, "impacts.csv line {k} (finished before SIGTERM) differs from the reference");
-    }
-    let rows = read_impacts_csv(&out).unwrap_or_else(|e| panic!("{e}"));
-    let refs = read_impacts_csv(&reference).unwrap_or_else(|e| panic!("{e}"));
-    for (a, b) in rows.iter().zip(&refs) {
-        let rel = (a.max_normal_force_n - b.max_normal_force_n).abs() / b.max_normal_force_n;
-        assert!(
-            rel < 0.05,
-            "impact {}: F_max {} vs reference {} (rel {rel:.2e})",
-            a.index,
-            a.max_normal_force_n,
-            b.max_normal_force_n
-        );
-    }
+    assert_eq!(text, reference_csv, "impacts.csv after SIGTERM + resume differs from the uninterrupted run");
 }
