@@ -47,20 +47,9 @@ fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
     for (x, v) in p.position.iter().zip(p.velocity.iter_mut()) {
         let k = std::f64::consts::PI / 30.0e-6;
         *v = Vec3::new((k * x.y).sin(), (k * x.z).cos(), (k * x.x).sin()) * 5.0
-            + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5)
-                * std::env::var("NOISE").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(1.0);
+            + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
     }
-    let mut prm = free_params();
-    if let Ok(v) = std::env::var("MINDET") {
-        prm.min_moment_det = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("CFL") {
-        prm.cfl = v.parse().unwrap();
-    }
-    if std::env::var("NOREC").is_ok() {
-        prm.reconstruct = false;
-    }
-    let (mut w, mut s) = setup(p, mat, prm, c);
+    let (mut w, mut s) = setup(p, mat, free_params(), c);
     let e0 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
     let mut worst = 0.0f64;
     for _ in 0..1000 {

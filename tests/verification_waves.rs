@@ -37,7 +37,7 @@ fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
     let params = SolverParams {
         gravity: Vec3::zeros(),
         velocity_constraint: Vec3::new(1.0, 0.0, 0.0),
-        geometry_tolerance: std::env::var("GTOL").ok().and_then(|v| v.parse().ok()).unwrap_or(0.002),
+        geometry_tolerance: 0.002,
         ..Default::default()
     };
     let cc = contact_for(&mat, 1.0, 0.0);
@@ -114,7 +114,7 @@ fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
 #[ignore = "fails: phase speed -4.1 % at 20 ppw, -3.0 % at 40 ppw in the 7x7 column (the interior stencil symbol alone predicts -1.9 % / -0.5 %); see the issue note"]
 fn elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent() {
     // Phase speed at 20 and 40 particles per wavelength in the 7×7 column's interior core.
-    let nyz: usize = std::env::var("NYZ").ok().and_then(|v| v.parse().ok()).unwrap_or(7);
+    let nyz = 7;
     let (v20, c, _) = packet(20.0, 1.0, nyz);
     let (v40, _, _) = packet(40.0, 1.0, nyz);
     let (e20, e40) = ((v20 - c) / c, (v40 - c) / c);
