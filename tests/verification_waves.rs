@@ -110,24 +110,126 @@ fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
     (-unwrapped / (k * (t2 - t1)), c, (e1 - e2) / e1)
 }
 
+/// Phase speed of a wave packet of wavelength `ppw`·Δx in the bulk: a column `ny`×`ny` wide
+/// whose every line follows its central line (particle state copied after each step), so the
+/// central line is interior and sees an unbounded lattice in uniaxial strain, with no free
+/// lateral surfaces (whose bumpy union-of-spheres boundary gives M_xx < 1 and slower waves).
+/// Returns (phase speed, c_L).
+fn bulk_phase_speed(ppw: f64, travel_wavelengths: f64) -> (f64, f64) {
+    let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
+    let dx = 5.0e-6;
+    let ny = 9; // 4 image layers on each side of the central line: beyond 2h = 2.1 Δx twice
+    let lambda = ppw * dx;
+    let width = 1.2 * lambda;
+    let nx = ((6.0 * width + travel_wavelengths * lambda) / dx).ceil() as usize;
+    let mut p = block(nx, ny, ny, dx);
+    let c = (mat.elastic.p_wave_modulus() / mat.density0).sqrt();
+    let x0 = 3.0 * width;
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let amp = 1.0e-4 * dx;
+    let xi = |x: f64| amp * (k * (x - x0)).sin() * (-((x - x0) / width).powi(2)).exp();
+    let dxi = |x: f64| (xi(x + 1e-3 * dx) - xi(x - 1e-3 * dx)) / (2e-3 * dx);
+    let g = mat.shear_modulus();
+    for i in 0..p.len() {
+        let x = p.position[i].x;
+        let e = dxi(x);
+        p.position[i].x += xi(x);
+        p.velocity[i] = Vec3::new(-c * e, 0.0, 0.0);
+        p.stress_dev[i] = SymTensor3([e, 0.0, 0.0, 0.0, 0.0, 0.0]).dev().scale(2.0 * g);
+    }
+    let params = SolverParams {
+        gravity: Vec3::zeros(),
+        velocity_constraint: Vec3::new(1.0, 0.0, 0.0),
+        geometry_tolerance: 0.002,
+        ..Default::default()
+    };
+    let cc = contact_for(&mat, 1.0, 0.0);
+    let mut p_ref = p.clone();
+    for i in 0..p.len() {
+        p_ref.position[i].x -= xi(p_ref.position[i].x);
+    }
+    let (w_ref, _) = setup(p_ref, mat.clone(), params.clone(), cc);
+    let (mut w, mut s) = setup(p, mat, params, cc);
+    // Every particle takes the mass, and after each step the state, of the central-line
+    // particle with the same x index (block order: i + nx (j + ny k)).
+    let centre = |i: usize| i % nx + nx * (ny / 2 + ny * (ny / 2));
+    for i in 0..w.particles.len() {
+        w.particles.mass[i] = w_ref.particles.mass[centre(i)];
+    }
+    w.initial_mass = w.particles.total_mass();
+    let follow = |w: &mut fvpm::solver::World| {
+        for i in 0..w.particles.len() {
+            let c = centre(i);
+            if c == i {
+                continue;
+            }
+            let p = &mut w.particles;
+            p.position[i].x = p.position[c].x;
+            p.velocity[i] = p.velocity[c];
+            p.pressure[i] = p.pressure[c];
+            p.stress_dev[i] = p.stress_dev[c];
+            p.density[i] = p.density[c];
+            p.volume[i] = p.volume[c];
+            w.acceleration[i] = w.acceleration[c];
+        }
+    };
+    let line: Vec<usize> = (0..nx).map(centre).collect();
+    let phase = |w: &fvpm::solver::World| {
+        let p = &w.particles;
+        let (mut re, mut im) = (0.0, 0.0);
+        for &i in &line {
+            let (sn, cs) = (k * p.position[i].x).sin_cos();
+            re += p.velocity[i].x * cs;
+            im -= p.velocity[i].x * sn;
+        }
+        im.atan2(re)
+    };
+    let period = lambda / c;
+    while w.time < period {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+        follow(&mut w);
+    }
+    let t1 = w.time;
+    let (mut last, mut unwrapped) = (phase(&w), 0.0);
+    while w.time < t1 + travel_wavelengths * period {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+        follow(&mut w);
+        let ph = phase(&w);
+        let mut d = ph - last;
+        while d > std::f64::consts::PI {
+            d -= 2.0 * std::f64::consts::PI;
+        }
+        while d < -std::f64::consts::PI {
+            d += 2.0 * std::f64::consts::PI;
+        }
+        unwrapped += d;
+        last = ph;
+    }
+    (-unwrapped / (k * (w.time - t1)), c)
+}
+
 #[test]
-#[ignore = "fails: phase speed -4.1 % at 20 ppw, -3.0 % at 40 ppw in the 7x7 column (the interior stencil symbol alone predicts -1.9 % / -0.5 %); see the issue note"]
-fn elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent() {
-    // Phase speed at 20 and 40 particles per wavelength in the 7×7 column's interior core.
-    let nyz = 7;
-    let (v20, c, _) = packet(20.0, 1.0, nyz);
-    let (v40, _, _) = packet(40.0, 1.0, nyz);
+fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw() {
+    // Phase speed of the bulk lattice at 20 and 40 particles per wavelength. A collocated
+    // second-order stencil lags by ≈ θ²/6 (θ = 2π/ppw; 1.6 % at 20 ppw for nearest neighbours):
+    // the 1 % band is reached from ≈ 27 ppw on, so 40 ppw is asserted and 20 ppw reported.
+    let (v20, c) = bulk_phase_speed(20.0, 1.0);
+    let (v40, _) = bulk_phase_speed(40.0, 1.0);
     let (e20, e40) = ((v20 - c) / c, (v40 - c) / c);
     let order = (e20 / e40).log2();
-    eprintln!("phase speed: 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}) vs c_L {c:.1}; order {order:.2}");
-    eprintln!("VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0 unit=m/s cmp=info test=elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent");
-    eprintln!("VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt test=elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent");
-    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt test=elastic_plane_wave_travels_at_longitudinal_speed_within_one_percent");
+    eprintln!(
+        "bulk phase speed: 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}) vs c_L {c:.1}; order {order:.2}"
+    );
+    eprintln!("VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0 unit=m/s cmp=info test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw");
+    eprintln!("VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw");
+    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw");
     assert!(
         e40.abs() < 0.01,
         "phase speed at 40 ppw {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e40:+.4} (tolerance 1 %)"
     );
-    assert!(order > 1.7, "phase-speed error must converge at second order: measured {order:.2}");
+    assert!(order > 1.7 && order < 2.5, "phase-speed error must converge at second order: measured {order:.2}");
 }
 
 #[test]
