@@ -35,6 +35,8 @@ const BROKEN: &[(&str, &str, &str)] = &[
     ("impacts-zero", "[erodent]\nimpacts = 0\n", "erodent.impacts"),
     ("cfl-two", "[numerics]\ncfl = 2.0\n", "numerics.cfl"),
     ("penalty-below-one", "[numerics]\npenalty_factor = 0.5\n", "numerics.penalty_factor"),
+    ("ale-shift-too-large", "[numerics]\nale_shift = 0.9\n", "numerics.ale_shift"),
+    ("ale-distortion-zero", "[numerics]\nale_distortion = 0.0\n", "numerics.ale_distortion"),
     ("material-with-slash", "[target]\nmaterial = \"../secret/ti\"\n", "target.material"),
     ("bare-words", "velocity 55\n", "line 1, column"),
 ];

@@ -53,6 +53,8 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("numerics.relaxation_time", "s"),
     ("numerics.relaxation_damping", "1/s"),
     ("numerics.geometry_tolerance", "– (fraction of Δx)"),
+    ("numerics.ale_shift", "– (per step)"),
+    ("numerics.ale_distortion", "– (fraction of Δx)"),
     ("numerics.threads", "–"),
     ("steady.min_impacts", "impacts"),
     ("steady.early_stop", "–"),

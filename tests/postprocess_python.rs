@@ -164,6 +164,7 @@ fn python_postprocessing_reads_rust_output() {
         wall_time_s: 1.0,
         particle_steps_per_s: 1e5,
         threads: 1,
+        ale_diffusion_j: 0.0,
         impacts: imp.clone(),
     };
     write_summary(&dir, &summary).unwrap();

@@ -152,6 +152,10 @@ pub struct NumericsInput {
     pub relaxation_damping: Option<f64>,
     /// See [`Numerics::geometry_tolerance`].
     pub geometry_tolerance: Option<f64>,
+    /// See [`Numerics::ale_shift`].
+    pub ale_shift: Option<f64>,
+    /// See [`Numerics::ale_distortion`].
+    pub ale_distortion: Option<f64>,
     /// See [`Numerics::threads`].
     pub threads: Option<usize>,
 }
@@ -324,6 +328,13 @@ pub struct Numerics {
     /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
     /// the measured error against exact every-step geometry.
     pub geometry_tolerance: f64,
+    /// ALE particle shifting: relative step per time step back towards each particle's
+    /// neighbourhood at the start of the impact, where it has distorted by more than
+    /// `ale_distortion` (solver::ale), in [0, 0.5]; 0 = Lagrangian [0.0]. History variables are
+    /// advected upwind; the energy this diffuses is reported.
+    pub ale_shift: f64,
+    /// Distortion, relative to the particle spacing, above which ALE shifting acts, > 0 [0.02].
+    pub ale_distortion: f64,
     /// Worker threads of the solver's pool; 0 = all cores \[0\].
     pub threads: usize,
 }
@@ -338,6 +349,8 @@ impl Default for Numerics {
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,
             geometry_tolerance: 0.002,
+            ale_shift: 0.0,
+            ale_distortion: 0.02,
             threads: 0,
         }
     }
@@ -464,6 +477,8 @@ impl Case {
                 relaxation_time: n.relaxation_time.unwrap_or(dn.relaxation_time),
                 relaxation_damping: n.relaxation_damping.unwrap_or(dn.relaxation_damping),
                 geometry_tolerance: n.geometry_tolerance.unwrap_or(dn.geometry_tolerance),
+                ale_shift: n.ale_shift.unwrap_or(dn.ale_shift),
+                ale_distortion: n.ale_distortion.unwrap_or(dn.ale_distortion),
                 threads: n.threads.unwrap_or(dn.threads),
             },
             steady: Steady {

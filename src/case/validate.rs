@@ -159,6 +159,10 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     if !(n.geometry_tolerance >= 0.0 && n.geometry_tolerance < 1.0) {
         return err("numerics.geometry_tolerance", format!("must be in [0, 1), got {}", fmt_num(n.geometry_tolerance)));
     }
+    if !(n.ale_shift >= 0.0 && n.ale_shift <= 0.5) {
+        return err("numerics.ale_shift", format!("must be in [0, 0.5], got {}", fmt_num(n.ale_shift)));
+    }
+    positive(file, "numerics.ale_distortion", n.ale_distortion)?;
 
     // [steady]
     if s.min_impacts < 2 {

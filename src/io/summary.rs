@@ -133,6 +133,10 @@ pub struct Summary {
     pub particle_steps_per_s: f64,
     /// Worker threads used.
     pub threads: usize,
+    /// Kinetic plus deviatoric elastic energy diffused by the upwind remap of ALE particle
+    /// shifting over the run (J); 0 when shifting is off (`numerics.ale_shift = 0`).
+    #[serde(rename = "ale_diffusion_J", default)]
+    pub ale_diffusion_j: f64,
     /// One entry per impact, in order.
     pub impacts: Vec<ImpactRecord>,
 }
@@ -359,6 +363,7 @@ mod tests {
             wall_time_s: 12.5,
             particle_steps_per_s: 3.3e6,
             threads: 2,
+            ale_diffusion_j: 0.0,
             impacts,
         }
     }

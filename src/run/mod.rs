@@ -218,8 +218,8 @@ impl Simulation {
         if self.verbosity > 0 {
             let t = &self.solver.times;
             eprintln!(
-                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
-                t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal,
+                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3} ale {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
+                t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal, t.ale,
                 self.solver.geometry_evaluation_ratio(), particle_steps / start.elapsed().as_secs_f64()
             );
         }
@@ -407,6 +407,7 @@ pub fn build_summary(
         wall_time_s: total_wall,
         particle_steps_per_s: if wall > 0.0 { particle_steps / wall } else { 0.0 },
         threads: sim.threads,
+        ale_diffusion_j: w.energy.ale_diffusion,
         impacts: sim.state.impacts.clone(),
     }
 }

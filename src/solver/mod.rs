@@ -14,6 +14,7 @@
 //! forces sum to round-off; the contact forces on the sphere are the negated sum of those on
 //! the particles, summed in index order.
 
+pub mod ale;
 pub mod fluxes;
 pub mod kinematics;
 pub mod removal;
@@ -55,6 +56,9 @@ pub struct SolverParams {
     /// Component mask on the particle velocities (1 = free, 0 = held at zero): (0,1,1)-type
     /// masks give plane or uniaxial-strain kinematics for verification. Default (1, 1, 1).
     pub velocity_constraint: Vec3,
+    /// ALE particle shifting where the neighbourhood has distorted since the solver was built
+    /// ([`ale`]). Default off (`shift = 0`; threshold 0.02 Δx).
+    pub ale: ale::AleParams,
 }
 
 impl Default for SolverParams {
@@ -70,6 +74,7 @@ impl Default for SolverParams {
             global_damping: 0.0,
             geometry_tolerance: 0.0,
             velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
+            ale: ale::AleParams { shift: 0.0, distortion: 0.02 },
         }
     }
 }
@@ -89,6 +94,9 @@ pub struct EnergyBook {
     pub gravity_work: f64,
     /// Kinetic + elastic energy of removed particles.
     pub removed: f64,
+    /// Kinetic + deviatoric elastic energy removed by the upwind remap of ALE shifting.
+    #[serde(default)]
+    pub ale_diffusion: f64,
 }
 
 /// Statistics of one removed particle (the study's per-failure figures).
@@ -157,6 +165,8 @@ pub struct StepInfo {
     pub removed: u32,
     /// Whether the neighbour candidates were rebuilt.
     pub rebuilt: bool,
+    /// Particles shifted by the ALE correction in this step.
+    pub shifted: u32,
 }
 
 /// Why a step failed; the run stops at the step boundary and reports it.
@@ -223,6 +233,9 @@ pub struct StageTimes {
     pub contact: f64,
     /// State checks and removal.
     pub removal: f64,
+    /// ALE upwind remap.
+    #[serde(default)]
+    pub ale: f64,
 }
 
 /// Scratch buffers; capacity is kept across steps so the step does not allocate.
@@ -237,6 +250,9 @@ pub struct Workspace {
     contact_force: Vec<(u32, Vec3, Vec3)>,
     errors: Vec<Option<ConstitutiveError>>,
     plastic_inc: Vec<f64>,
+    shift: Vec<Vec3>,
+    xdot: Vec<Vec3>,
+    remap: ale::RemapScratch,
 }
 
 /// The solver: material, parameters, neighbour search, geometry and scratch.
@@ -258,6 +274,9 @@ pub struct Solver {
     pub domain_radius: f64,
     ws: Workspace,
     amort: Amortisation,
+    /// Neighbour-centroid offsets `cᵢ⁰` of the configuration the solver was built on (ALE
+    /// reference; empty when shifting is off).
+    ale_ref: Vec<Vec3>,
     /// Accumulated stage times.
     pub times: StageTimes,
     c_long: f64,
@@ -300,11 +319,16 @@ impl Solver {
             domain_radius: 10.0 * extent.max(1e-9),
             ws: Workspace::default(),
             amort: Amortisation::default(),
+            ale_ref: Vec::new(),
             times: StageTimes::default(),
             c_long,
             c_shear,
         };
         s.refresh_geometry(world);
+        if s.params.ale.shift > 0.0 {
+            let p = &world.particles;
+            ale::centroid_offsets_into(&s.geometry, s.neighbours.exact(), &p.position, &mut s.ale_ref);
+        }
         if world.initial_mass > 0.0 {
             return s; // resumed world: masses, densities and accelerations come from the checkpoint
         }
@@ -321,7 +345,7 @@ impl Solver {
 
     /// Neighbours, exact geometry and exact volumes for the current positions (every sphere).
     pub fn refresh_geometry(&mut self, world: &mut World) -> bool {
-        self.refresh(world, None)
+        self.refresh(world, None, false)
     }
 
     /// Fraction of sphere evaluations actually done (1 without amortisation).
@@ -345,7 +369,8 @@ impl Solver {
     }
 
     /// Geometry update of a step of size `dt` (amortised when `geometry_tolerance > 0`).
-    fn refresh(&mut self, world: &mut World, step_dt: Option<f64>) -> bool {
+    /// `shifted`: the particles moved with `uᵢ + δuᵢ` (ALE), whose sum is in the workspace.
+    fn refresh(&mut self, world: &mut World, step_dt: Option<f64>, shifted: bool) -> bool {
         let p = &mut world.particles;
         let n = p.len();
         if self.weights.len() != n {
@@ -428,7 +453,14 @@ impl Solver {
         }
         // Volumes follow the exact rate of the current interaction vectors.
         let dt = step_dt.unwrap_or(0.0);
-        self.geometry.volume_rate_into(&p.velocity, nb, &mut am.rate);
+        if shifted {
+            self.ws.xdot.resize(n, Vec3::zeros());
+            let (u, du) = (&p.velocity, &self.ws.shift);
+            self.ws.xdot.par_iter_mut().enumerate().for_each(|(i, xd)| *xd = u[i] + du[i]);
+            self.geometry.volume_rate_into(&self.ws.xdot, nb, &mut am.rate);
+        } else {
+            self.geometry.volume_rate_into(&p.velocity, nb, &mut am.rate);
+        }
         p.volume.par_iter_mut().zip(am.rate.par_iter()).for_each(|(v, r)| *v += dt * r);
         kind == crate::neighbours::RebuildKind::Rebuilt
     }
@@ -447,21 +479,28 @@ impl Solver {
             *acc += (now - clock).as_secs_f64();
             clock = now;
         };
-        // 1–2. Half kick and drift.
+        // 1–2. Half kick, ALE shift velocities (from the last step's geometry), drift.
+        let shifting = self.shift_velocities(world, dt);
+        info.shifted = shifting as u32;
         {
             let p = &mut world.particles;
             let acc = &world.acceleration;
+            let shift = &self.ws.shift;
             p.velocity
                 .par_iter_mut()
                 .zip(p.position.par_iter_mut())
                 .zip(acc.par_iter())
                 .zip(p.fixed.par_iter())
-                .for_each(|(((v, x), a), &fixed)| {
+                .enumerate()
+                .for_each(|(i, (((v, x), a), &fixed))| {
                     if fixed {
                         *v = Vec3::zeros();
                     } else {
                         *v += a * (0.5 * dt);
                         *x += *v * dt;
+                        if shifting > 0 {
+                            *x += shift[i] * dt;
+                        }
                     }
                 });
             world.support_impulse += world.support_force * (0.5 * dt);
@@ -475,9 +514,16 @@ impl Solver {
         lap(&mut self.times.integrate);
         // 3. Geometry at x_{n+1}.
         let nb_before = self.times.neighbours;
-        info.rebuilt = self.refresh(world, Some(dt));
+        info.rebuilt = self.refresh(world, Some(dt), shifting > 0);
         lap(&mut self.times.geometry);
         self.times.geometry -= self.times.neighbours - nb_before;
+        if shifting > 0 {
+            let g = self.material.shear_modulus();
+            let nb = self.neighbours.exact();
+            world.energy.ale_diffusion +=
+                ale::remap_upwind(&mut world.particles, &self.geometry, nb, &self.ws.shift, dt, g, &mut self.ws.remap);
+            lap(&mut self.times.ale);
+        }
         let time = world.time + dt;
         // 4. Kinematics and constitutive update.
         let p = &mut world.particles;
@@ -655,6 +701,41 @@ impl Solver {
         info.removed = removal::remove_failed(self, world)? as u32;
         lap(&mut self.times.removal);
         Ok(info)
+    }
+
+    /// ALE shift velocities δuᵢ into the workspace from the current geometry (zero when
+    /// shifting is off); returns the number of shifted particles. Fixed particles and their
+    /// neighbours do not shift, so no material is exchanged with the prescribed support.
+    fn shift_velocities(&mut self, world: &World, dt: f64) -> usize {
+        let p = &world.particles;
+        let n = p.len();
+        self.ws.shift.resize(n, Vec3::zeros());
+        if self.params.ale.shift <= 0.0 || self.ale_ref.len() != n {
+            return 0;
+        }
+        let nb = self.neighbours.exact();
+        let count = ale::shift_velocities_into(
+            &self.params.ale,
+            &self.geometry,
+            nb,
+            &p.position,
+            &p.spacing,
+            &p.fixed,
+            &self.ale_ref,
+            dt,
+            &mut self.ws.shift,
+        );
+        if count == 0 {
+            return 0;
+        }
+        let shift = &mut self.ws.shift;
+        let fixed = &p.fixed;
+        shift.par_iter_mut().enumerate().for_each(|(i, du)| {
+            if nb.range(i).any(|s| fixed[nb.index[s] as usize]) {
+                *du = Vec3::zeros();
+            }
+        });
+        shift.iter().filter(|d| **d != Vec3::zeros()).count()
     }
 
     /// Non-finite values, lost particles and non-positive volumes stop the run.

@@ -92,6 +92,16 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
     world.acceleration = acc_keep;
     solver.weights.truncate(world.particles.len());
     solver.neighbours.invalidate();
+    if solver.ale_ref.len() == keep.len() {
+        let mut k = 0;
+        for (i, &kp) in keep.iter().enumerate() {
+            if kp {
+                solver.ale_ref[k] = solver.ale_ref[i];
+                k += 1;
+            }
+        }
+        solver.ale_ref.truncate(k);
+    }
     solver.refresh_geometry(world);
     let p = &mut world.particles;
     let mut gained = 0.0;
