@@ -1,9 +1,11 @@
-//! Full solver step on blocks of ≈10⁴ and ≈10⁵ particles during an impact (criterion).
+//! Full solver step on targets of ≈5×10³, 2.5×10⁴ and 10⁵ particles during an impact
+//! (criterion), with the particles in lattice order and along the Morton curve (the order
+//! `fvpm run` uses, `particles::ordering`).
 //!
-//! `cargo bench --bench step`; `RAYON_NUM_THREADS=1` for per-core figures. Each sample advances
-//! 20 steps of a 100 µm SiC sphere hitting a Johnson–Cook Ti-6Al-4V target at 55 m/s, 45°, with
-//! the default geometry amortisation (tolerance 0.002); stage shares come from
-//! `Solver::times` (printed once per size).
+//! `cargo bench --bench step`; `RAYON_NUM_THREADS=1` for per-core figures; `FVPM_BENCH_SIZES`
+//! (e.g. `5e3,1e5`) picks sizes. Each sample advances 20 steps of a 100 µm SiC sphere hitting
+//! a Johnson–Cook Ti-6Al-4V target at 55 m/s, 45°, with the default geometry amortisation
+//! (tolerance 0.002); stage times come from `Solver::times` (printed once per case).
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use fvpm::contact::{hertz, ContactParams, RigidSphere};
 use fvpm::material::{library, ModelName};
@@ -11,7 +13,7 @@ use fvpm::math::Vec3;
 use fvpm::particles::lattice::TargetSpec;
 use fvpm::solver::{Solver, SolverParams, World};
 
-fn setup(dx: f64, width: f64, depth: f64) -> (World, Solver) {
+fn setup(dx: f64, width: f64, depth: f64, morton: bool) -> (World, Solver) {
     let text = library::embedded_material("ti-6al-4v").expect("material");
     let mat = library::load_material_str(text, "ti-6al-4v.toml", ModelName::JohnsonCook, &toml::Table::new())
         .expect("material");
@@ -33,6 +35,9 @@ fn setup(dx: f64, width: f64, depth: f64) -> (World, Solver) {
     };
     let params = SolverParams { geometry_tolerance: 0.002, ..Default::default() };
     let mut world = World { particles: spec.build(), ..Default::default() };
+    if morton {
+        fvpm::particles::ordering::sort_along_curve(&mut world.particles, &mut Vec::new());
+    }
     let mut solver = Solver::new(params, mat, contact, &mut world);
     let top = world
         .particles
@@ -56,20 +61,29 @@ fn setup(dx: f64, width: f64, depth: f64) -> (World, Solver) {
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("step");
     group.sample_size(10);
-    for (label, dx, width, depth) in [("1e4", 6.0e-6, 1.2e-4, 4.8e-5), ("1e5", 3.0e-6, 1.8e-4, 6.0e-5)] {
-        let (mut w, mut s) = setup(dx, width, depth);
-        let n = w.particles.len();
-        group.throughput(Throughput::Elements(20 * n as u64));
-        s.times = Default::default();
-        group.bench_with_input(BenchmarkId::new("impact_20_steps", format!("{label}_{n}")), &(), |b, _| {
-            b.iter(|| {
-                for _ in 0..20 {
-                    let dt = s.stable_dt(&w);
-                    s.step(&mut w, dt).expect("step");
-                }
-            })
-        });
-        eprintln!("{label}: {n} particles, stage times {:?}", s.times);
+    let sizes = std::env::var("FVPM_BENCH_SIZES").unwrap_or_else(|_| "5e3,2.5e4,1e5".into());
+    for (label, dx, width, depth) in
+        [("5e3", 6.0e-6, 1.2e-4, 4.8e-5), ("2.5e4", 4.5e-6, 1.5e-4, 5.4e-5), ("1e5", 3.0e-6, 1.8e-4, 6.0e-5)]
+    {
+        if !sizes.split(',').any(|s| s == label) {
+            continue;
+        }
+        for (order, morton) in [("lattice", false), ("morton", true)] {
+            let (mut w, mut s) = setup(dx, width, depth, morton);
+            let n = w.particles.len();
+            group.throughput(Throughput::Elements(20 * n as u64));
+            s.times = Default::default();
+            let id = BenchmarkId::new(format!("impact_20_steps_{order}"), format!("{label}_{n}"));
+            group.bench_with_input(id, &(), |b, _| {
+                b.iter(|| {
+                    for _ in 0..20 {
+                        let dt = s.stable_dt(&w);
+                        s.step(&mut w, dt).expect("step");
+                    }
+                })
+            });
+            eprintln!("{label} {order}: {n} particles, stage times {:?}", s.times);
+        }
     }
     group.finish();
 }

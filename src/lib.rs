@@ -14,7 +14,10 @@
 //!   exact through the scalar twin of Γ. `dVᵢ/dt = Σⱼ(Γᵢⱼ·ẋⱼ − Γⱼᵢ·ẋᵢ) + βᵇᵢ·ẋᵢ`.
 //! * **Momentum** (§3): `mᵢ u̇ᵢ = Σⱼ [½(σᵢ + σⱼ)βᵢⱼ + ½|βᵢⱼ|(Z_p Δu_n n + Z_s Δu_t)] + fᶜᵢ + mᵢg`
 //!   (central traction plus an acoustic Riemann dissipation on limited, reconstructed jumps),
-//!   `σ = s − pI`, mass constant per particle (Lagrangian), `ρᵢ = mᵢ/Vᵢ`.
+//!   `σ = s − pI`, mass constant per particle (Lagrangian), `ρᵢ = mᵢ/Vᵢ`. Optional ALE shifting
+//!   ([`solver::ale`], `numerics.ale_shift`): particles move with `uᵢ + δuᵢ` where their
+//!   neighbourhood distorts, and mass, momentum and history cross the interfaces upwind at the
+//!   rates `qᵢⱼ = Γᵢⱼ·δuⱼ − Γⱼᵢ·δuᵢ`.
 //! * **Stress** (§4): `L̃ᵢ = [(1/2Vᵢ)Σⱼ(uⱼ − uᵢ)⊗βᵢⱼ] Mᵢ⁻¹`; `p = a²(ρ − ρ₀)`,
 //!   `a² = E/(3ρ₀(1 − 2ν))`; Jaumann rate and radial return with rate-dependent yield
 //!   (linear hardening, Cowper–Symonds, Johnson–Cook) and damage `D = Σ Δε̄ᵖ/ε_f`.
@@ -38,12 +41,12 @@
 //! | --- | --- |
 //! | [`math`] | `Vec3`, `Mat3`, [`math::SymTensor3`] (Voigt, tensor shear) |
 //! | [`par`] | disjoint-write slices and fixed-order reductions for rayon loops |
-//! | [`particles`] | struct-of-arrays particle state, target generation with refinement levels |
+//! | [`particles`] | struct-of-arrays particle state, target generation with refinement levels, Morton ordering |
 //! | [`neighbours`] | variable-radius cell lists with a Verlet skin; brute-force and kd-tree oracles |
 //! | [`geometry`] | exact Γ, β, βᵇ and volumes of top-hat kernels |
 //! | [`material`] | the pure `Constitutive` trait, EOS, radial return, strength and damage models, material files |
 //! | [`contact`] | rigid spheres, Hertz penalty, friction, impact records |
-//! | [`solver`] | one time step: kinematics, fluxes, constitutive update, contact, removal |
+//! | [`solver`] | one time step: kinematics, fluxes, constitutive update, contact, removal, ALE shifting |
 //! | [`run`] | the impact loop, impact sequence, steady-state detection, checkpoints |
 //! | [`case`] | case and sweep files (serde, validation) |
 //! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields, checkpoints |

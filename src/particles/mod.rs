@@ -4,6 +4,7 @@
 //! step keys by the stable [`ParticleId`].
 
 pub mod lattice;
+pub mod ordering;
 
 use crate::math::{SymTensor3, Vec3};
 use serde::{Deserialize, Serialize};
