@@ -160,6 +160,22 @@ fn a_case_stopped_mid_run_resumes_to_the_uninterrupted_result() {
 }
 
 #[test]
+fn a_process_that_does_not_write_the_table_leaves_no_sweep_csv() {
+    // Rank 1 of 4 under MPI: it runs case 1 only and leaves sweep.csv to rank 0.
+    let (sweep_path, _) = reference();
+    let sweep = load_sweep(sweep_path).unwrap();
+    let out = scratch("no-table").join("out");
+    let mut opts = SweepOptions::new(&out, sweep_path, 1);
+    opts.verbosity = -1;
+    (opts.rank, opts.size, opts.writes_table) = (1, 4, false);
+    opts.max_steps_per_case = Some(5);
+    let report = run_sweep(&sweep, &opts).unwrap();
+    assert_eq!(report.outcomes[1], CaseOutcome::Interrupted);
+    assert!(out.join(&sweep.cases[1].name).join("checkpoint.h5").is_file());
+    assert!(!out.join("sweep.csv").exists(), "a process without the table wrote it");
+}
+
+#[test]
 fn a_failing_case_is_recorded_and_the_others_still_run() {
     let dir = scratch("fail");
     // The second material does not exist: that case fails when it starts, after validation.

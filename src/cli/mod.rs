@@ -8,6 +8,8 @@
 
 mod check;
 mod correlations;
+#[cfg(feature = "mpi")]
+mod mpi;
 pub mod progress;
 pub mod run;
 mod sweep;

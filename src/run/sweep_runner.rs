@@ -9,7 +9,7 @@
 //! the columns `case`, one column per axis key (the values of that case), then
 //! [`RESULT_COLUMNS`]; rows are in the sweep's case order whatever the number of jobs. It is
 //! rebuilt from the case folders' `summary.json` and written atomically after every finished case
-//! and at the end.
+//! and at the end, by the one process that writes the table ([`SweepOptions::writes_table`]).
 //!
 //! # Jobs and threads
 //!
@@ -32,15 +32,19 @@
 //! `failed` and the sweep goes on with the others. SIGINT/SIGTERM interrupt the running cases at
 //! their next step boundary (each writes its checkpoint) and no further case starts.
 //!
-//! # Distribution over processes (MPI, later)
+//! # Distribution over processes (feature `mpi`)
 //!
 //! Which cases a process runs is decided by one function, [`assign_cases`] (round-robin:
-//! process `rank` of `size` runs the cases `rank, rank + size, …`). This build is one process
-//! (`rank = 0`, `size = 1`, [`SweepOptions::rank`], [`SweepOptions::size`]). A later `mpi`
-//! feature only has to fill those two from the communicator: every process then runs its own
-//! cases with its own jobs, case folders never collide, and because `sweep.csv` is rebuilt from
-//! the case folders on a shared file system, rank 0 writing it after a barrier gives the whole
-//! table (rows of cases not finished anywhere read `pending`).
+//! process `rank` of `size` runs the cases `rank, rank + size, …`). The default build is one
+//! process (`rank = 0`, `size = 1`, [`SweepOptions::rank`], [`SweepOptions::size`]). The `mpi`
+//! build fills those two from `MPI_COMM_WORLD` (`src/cli/mpi.rs`): every process runs its own
+//! cases with its own jobs, and case folders never collide. Only rank 0 writes `sweep.csv`
+//! ([`SweepOptions::writes_table`]): after each of its own cases (so the table shows progress,
+//! including the other ranks' cases finished so far, since every row is read from its folder) and
+//! again after all ranks met at a barrier. For that last table the ranks combine what only they
+//! know, which cases failed before writing a summary and whether a signal stopped them
+//! ([`outcome_flags`], [`merge_outcomes`]); the case folders must be on a file system all ranks
+//! share.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -55,6 +59,17 @@ use crate::error::{FvpmError, InputError};
 use crate::io::atomic::write_atomic;
 use crate::io::summary::{format_f64, read_summary, RunStatus, Summary};
 use crate::run::RunOutcome;
+
+/// `eprintln!` as one `write` of the whole line: under `mpirun` the lines of several processes
+/// reach one terminal, and a line written in pieces (as `eprintln!` does) can be cut by another
+/// process's line.
+macro_rules! log_line {
+    ($($arg:tt)*) => {{
+        let mut line = format!($($arg)*);
+        line.push('\n');
+        let _ = std::io::Write::write_all(&mut std::io::stderr().lock(), line.as_bytes());
+    }};
+}
 
 /// File name of the sweep table inside the sweep folder.
 pub const SWEEP_CSV: &str = "sweep.csv";
@@ -89,6 +104,9 @@ pub struct SweepOptions {
     pub rank: usize,
     /// Number of processes sharing the sweep (≥ 1).
     pub size: usize,
+    /// Whether this process writes `sweep.csv` (true for a single process; under MPI only rank
+    /// 0, so that no two processes write the same file).
+    pub writes_table: bool,
     /// Stop each case after this many solver steps in this session, leaving it `running` with a
     /// checkpoint (tests of interruption and resume); `None` runs to the end.
     pub max_steps_per_case: Option<u64>,
@@ -104,6 +122,7 @@ impl SweepOptions {
             verbosity: 0,
             rank: 0,
             size: 1,
+            writes_table: true,
             max_steps_per_case: None,
         }
     }
@@ -154,7 +173,7 @@ pub enum CaseOutcome {
 pub struct SweepReport {
     /// One outcome per case, in the sweep's case order.
     pub outcomes: Vec<CaseOutcome>,
-    /// Where `sweep.csv` was written.
+    /// Where `sweep.csv` is (written by this process only with [`SweepOptions::writes_table`]).
     pub csv_path: PathBuf,
     /// Whether a signal stopped the sweep.
     pub interrupted: bool,
@@ -229,9 +248,11 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
         }
     }
     let jobs = opts.jobs.max(1).min(todo.len().max(1));
+    let who = process_label(opts);
     if opts.verbosity >= 0 {
-        eprintln!(
-            "sweep: {n} cases into {} ({} skipped as completed, {} to run, {jobs} at a time)",
+        let of = if opts.size > 1 { format!("{} of {n}", mine.len()) } else { n.to_string() };
+        log_line!(
+            "{who}: {of} cases into {} ({} skipped as completed, {} to run, {jobs} at a time)",
             opts.out_dir.display(),
             outcomes.iter().filter(|o| **o == CaseOutcome::Skipped).count(),
             todo.len()
@@ -258,9 +279,11 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
                 let outcome = run_one(sweep, k, mode, jobs, opts, &stop, t + 1, todo.len());
                 let mut sh = shared.lock().unwrap_or_else(PoisonError::into_inner);
                 sh.outcomes[k] = outcome;
-                let text = sweep_csv_text(sweep, &opts.out_dir, &sh.outcomes);
-                if let Err(e) = write_atomic(&csv_path, text.as_bytes()) {
-                    sh.csv_error = Some(e.into());
+                if opts.writes_table {
+                    let text = sweep_csv_text(sweep, &opts.out_dir, &sh.outcomes);
+                    if let Err(e) = write_atomic(&csv_path, text.as_bytes()) {
+                        sh.csv_error = Some(e.into());
+                    }
                 }
             });
         }
@@ -273,23 +296,78 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
     if let Some(e) = sh.csv_error {
         return Err(e);
     }
-    let text = sweep_csv_text(sweep, &opts.out_dir, &sh.outcomes);
-    write_atomic(&csv_path, text.as_bytes())?;
+    if opts.writes_table {
+        write_sweep_csv(sweep, &opts.out_dir, &sh.outcomes)?;
+    }
     let report = SweepReport { outcomes: sh.outcomes, csv_path, interrupted: stop.load(Ordering::Relaxed) };
     if opts.verbosity >= 0 {
         let count = |f: fn(&CaseOutcome) -> bool| report.outcomes.iter().filter(|o| f(o)).count();
-        eprintln!(
-            "sweep: done in {:.1} s: {} completed, {} skipped, {} interrupted, {} failed, {} not run; table {}",
+        let table = if opts.writes_table { format!("; table {}", report.csv_path.display()) } else { String::new() };
+        log_line!(
+            "{who}: done in {:.1} s: {} completed, {} skipped, {} interrupted, {} failed, {} not run{table}",
             started.elapsed().as_secs_f64(),
             count(|o| matches!(o, CaseOutcome::Completed { .. })),
             count(|o| matches!(o, CaseOutcome::Skipped)),
             count(|o| matches!(o, CaseOutcome::Interrupted)),
             count(|o| matches!(o, CaseOutcome::Failed(_))),
             count(|o| matches!(o, CaseOutcome::NotRun)),
-            report.csv_path.display()
         );
     }
     Ok(report)
+}
+
+/// `sweep` in progress lines, `sweep (rank r of R)` when several processes share the sweep.
+fn process_label(opts: &SweepOptions) -> String {
+    if opts.size > 1 {
+        format!("sweep (rank {} of {})", opts.rank, opts.size)
+    } else {
+        "sweep".to_owned()
+    }
+}
+
+/// Writes `DIR/sweep.csv` ([`sweep_csv_text`]) atomically.
+pub fn write_sweep_csv(sweep: &Sweep, out_dir: &Path, outcomes: &[CaseOutcome]) -> Result<(), FvpmError> {
+    let text = sweep_csv_text(sweep, out_dir, outcomes);
+    write_atomic(&out_dir.join(SWEEP_CSV), text.as_bytes())?;
+    Ok(())
+}
+
+/// What one process knows that the case folders do not say, as flags for an element-wise
+/// maximum over processes: entry `k < n` is 1 when case `k` failed in this process (it may have
+/// failed before writing a summary), entry `n` is 1 when a signal stopped this process, entry
+/// `n + 1` is 1 when the sweep itself could not go on here (`run_sweep` returned an error, so
+/// `report` is `None`). `n` is the number of cases.
+pub fn outcome_flags(n_cases: usize, report: Option<&SweepReport>) -> Vec<u8> {
+    let mut flags = vec![0u8; n_cases + 2];
+    match report {
+        Some(r) => {
+            for (f, o) in flags.iter_mut().zip(&r.outcomes) {
+                *f = u8::from(matches!(o, CaseOutcome::Failed(_)));
+            }
+            flags[n_cases] = u8::from(r.interrupted);
+        }
+        None => flags[n_cases + 1] = 1,
+    }
+    flags
+}
+
+/// What all processes together did, from this process's outcomes `own` and the maximum of every
+/// process's [`outcome_flags`] (`global`): this process's outcome for its own cases, `Failed`
+/// for a case that failed in another process, `NotRun` otherwise (its row is then read from its
+/// folder alone). Also returns whether any process was stopped by a signal and whether the sweep
+/// could not go on in some process.
+pub fn merge_outcomes(own: &[CaseOutcome], global: &[u8]) -> (Vec<CaseOutcome>, bool, bool) {
+    let n = own.len();
+    let flag = |i: usize| global.get(i).copied().unwrap_or(0) != 0;
+    let merged = own
+        .iter()
+        .enumerate()
+        .map(|(k, o)| match o {
+            CaseOutcome::NotRun if flag(k) => CaseOutcome::Failed("failed in another process".to_owned()),
+            other => other.clone(),
+        })
+        .collect();
+    (merged, flag(n), flag(n + 1))
 }
 
 /// State shared by the workers.
@@ -333,7 +411,7 @@ fn warn_if_case_changed(sweep: &Sweep, k: usize, opts: &SweepOptions) {
     ran.numerics.threads = 0;
     want.numerics.threads = 0;
     if ran != want {
-        eprintln!(
+        log_line!(
             "sweep: warning: {} differs from the sweep's case {}; keeping its completed result (delete the folder to \
              run it again)",
             path.display(),
@@ -358,10 +436,10 @@ fn run_one(
     let dir = case_dir(&opts.out_dir, sc);
     let case = job_case(&sc.case, jobs);
     let threads = case.numerics.threads;
-    let tag = format!("sweep [{pos}/{total}] {}", sc.name);
+    let tag = format!("{} [{pos}/{total}] {}", process_label(opts), sc.name);
     if opts.verbosity >= 0 {
         let how = if mode == StartMode::Resume { "resuming from its checkpoint" } else { "starting" };
-        eprintln!("{tag}: {how} ({threads} threads)");
+        log_line!("{tag}: {how} ({threads} threads)");
     }
     let start = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| run_case_in_pool(sweep, sc, &case, &dir, mode, jobs, opts, stop)));
@@ -384,10 +462,10 @@ fn run_one(
         match &outcome {
             CaseOutcome::Completed { wall_s, .. } => {
                 let rate = read_summary(&dir).map(|s| s.erosion_rate_mg_per_g).unwrap_or(f64::NAN);
-                eprintln!("{tag}: completed in {wall_s:.1} s, erosion rate {rate:.4e} mg/g");
+                log_line!("{tag}: completed in {wall_s:.1} s, erosion rate {rate:.4e} mg/g");
             }
-            CaseOutcome::Interrupted => eprintln!("{tag}: interrupted, checkpoint in {}", dir.display()),
-            CaseOutcome::Failed(reason) => eprintln!("{tag}: FAILED: {reason}"),
+            CaseOutcome::Interrupted => log_line!("{tag}: interrupted, checkpoint in {}", dir.display()),
+            CaseOutcome::Failed(reason) => log_line!("{tag}: FAILED: {reason}"),
             CaseOutcome::NotRun | CaseOutcome::Skipped => {}
         }
     }
@@ -414,7 +492,8 @@ fn run_case_in_pool(
         .map_err(|e| FvpmError::Run(format!("cannot start {threads} threads: {e}")))?;
     let label = case_label(opts, sc);
     let anchor = material_anchor(sweep, opts);
-    let verbosity = if jobs == 1 { opts.verbosity } else { opts.verbosity.min(-1) };
+    // Per-impact lines of concurrent cases (several jobs, or several processes) would interleave.
+    let verbosity = if jobs == 1 && opts.size <= 1 { opts.verbosity } else { opts.verbosity.min(-1) };
     pool.install(|| {
         let mut resumed = mode == StartMode::Resume;
         let mut sim = if resumed {
@@ -422,7 +501,7 @@ fn run_case_in_pool(
                 Ok(sim) => sim,
                 Err(FvpmError::Input(e)) => {
                     if opts.verbosity >= 0 {
-                        eprintln!("sweep: {}: cannot resume ({e}); starting it fresh", sc.name);
+                        log_line!("{}: {}: cannot resume ({e}); starting it fresh", process_label(opts), sc.name);
                     }
                     resumed = false;
                     crate::run::prepare(case.clone(), &label, Some(&anchor), dir, false, verbosity)?
@@ -549,6 +628,42 @@ mod tests {
                 assert!(hi.zip(lo).is_some_and(|(h, l)| h - l <= 1), "unbalanced {counts:?}");
             }
         }
+    }
+
+    #[test]
+    fn outcome_flags_combine_over_processes() {
+        let failed = || CaseOutcome::Failed("boom".into());
+        let done = CaseOutcome::Completed { resumed: false, wall_s: 1.0 };
+        // Rank 0 of 2 ran cases 0 and 2 (case 2 failed); rank 1 ran 1 and 3 (case 1 failed) and
+        // was interrupted.
+        let r0 = SweepReport {
+            outcomes: vec![done.clone(), CaseOutcome::NotRun, failed(), CaseOutcome::NotRun],
+            csv_path: PathBuf::new(),
+            interrupted: false,
+        };
+        let r1 = SweepReport {
+            outcomes: vec![CaseOutcome::NotRun, failed(), CaseOutcome::NotRun, CaseOutcome::Interrupted],
+            csv_path: PathBuf::new(),
+            interrupted: true,
+        };
+        let (f0, f1) = (outcome_flags(4, Some(&r0)), outcome_flags(4, Some(&r1)));
+        assert_eq!(f0, [0, 0, 1, 0, 0, 0]);
+        assert_eq!(f1, [0, 1, 0, 0, 1, 0]);
+        let global: Vec<u8> = f0.iter().zip(&f1).map(|(a, b)| *a.max(b)).collect();
+        let (merged, interrupted, broken) = merge_outcomes(&r0.outcomes, &global);
+        assert_eq!(merged[0], done);
+        assert!(matches!(merged[1], CaseOutcome::Failed(_)), "{merged:?}");
+        assert_eq!(merged[2], failed());
+        assert_eq!(merged[3], CaseOutcome::NotRun);
+        assert!(interrupted && !broken);
+        // The rows follow: case 1 reads `failed` without a summary, case 3 `pending`.
+        let last = |o: &CaseOutcome| result_fields(None, o).pop();
+        assert_eq!(last(&merged[1]).as_deref(), Some("failed"));
+        assert_eq!(last(&merged[3]).as_deref(), Some("pending"));
+        // A process whose sweep could not go on raises the last flag.
+        assert_eq!(outcome_flags(2, None), [0, 0, 0, 1]);
+        let (_, interrupted, broken) = merge_outcomes(&[CaseOutcome::NotRun, CaseOutcome::NotRun], &[0, 0, 0, 1]);
+        assert!(!interrupted && broken);
     }
 
     #[test]
