@@ -44,8 +44,8 @@
 //! | [`material`] | the pure `Constitutive` trait, EOS, radial return, strength and damage models, material files |
 //! | [`contact`] | rigid spheres, Hertz penalty, friction, impact records |
 //! | [`solver`] | one time step: kinematics, fluxes, constitutive update, contact, removal |
-//! | [`run`] | the impact loop, impact sequence, steady-state detection, checkpoints |
-//! | [`case`] | case and sweep files (serde, validation) |
+//! | [`run`] | the impact loop, impact sequence, steady-state detection, checkpoints, sweeps, calibration (Nelder–Mead) |
+//! | [`case`] | case, sweep and calibration files (serde, validation) |
 //! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields, checkpoints |
 //! | [`diagnostics`] | geometry-quality report |
 //! | [`correlations`] | analytical erosion models (Finnie, Bitter, semi-empirical, Dong et al.) |

@@ -8,7 +8,8 @@
 //!   finished case marked `running` and a lost summary redoes only those two cases, leaving the
 //!   finished folders untouched, and ends with the same table;
 //! - a case that fails on rank 1 (before writing any summary) is `failed` in rank 0's table and
-//!   makes `mpirun` exit non-zero; bad input exits 2 under `mpirun` too.
+//!   makes `mpirun` exit non-zero; bad input exits 2 under `mpirun` too, and so does
+//!   `fvpm calibrate` (one process only).
 //!
 //! `env!("CARGO_BIN_EXE_fvpm")` is the binary built with this test's features, i.e. with MPI.
 //! `mpirun` must be OpenMPI's (`scripts/install-deps` installs `openmpi-bin`); it is run with
@@ -265,4 +266,17 @@ fn a_case_failing_on_rank_1_is_in_rank_0s_table_and_fails_mpirun() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("erodent.angle_deg: must be in (0, 90]"), "{}", stderr(&o));
     assert!(!dir.join("bad-out").exists());
+
+    // fvpm calibrate runs in one process: under mpirun it refuses before anything runs.
+    let cal_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join("calibration");
+    let cal_out = dir.join("calibrate-out");
+    let o = with_mpi_env(Command::new("mpirun").args(["--oversubscribe", "-n", "2", BIN, "calibrate"]))
+        .arg(cal_dir.join("tiny-d2-d3.toml"))
+        .arg("--out")
+        .arg(&cal_out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("mpirun: -n: fvpm calibrate runs in one process, got 2 processes"), "{}", stderr(&o));
+    assert!(!cal_out.exists());
 }

@@ -27,6 +27,7 @@
 //! errors use `line L, column C` as the key.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
+pub mod calibration;
 pub mod sweep;
 mod validate;
 

@@ -123,10 +123,19 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
             .unwrap_or_else(|| "sweep".to_owned());
         InputError::new(file_label, key, super::one_line(e.message()))
     })?;
-    let err = |key: &str, reason: String| InputError::new(file_label, key, reason);
+    let (base_label, base_table) = load_base(file.base, file_label, base_dir)?;
+    expand_sweep(file_label, base_label, &base_table, file.mode, &file.axis)
+}
 
-    // The base case, validated on its own: its errors name its own file.
-    let (base_label, base_table, base_text) = match file.base {
+/// The base case of a sweep (or calibration) file: `base` is a path relative to `base_dir` or an
+/// inline table. The base is resolved and validated on its own (its errors name its own file);
+/// returns its label (the path as resolved, or `<file> [base]`) and its table as written.
+pub(crate) fn load_base(
+    base: toml::Value,
+    file_label: &str,
+    base_dir: &Path,
+) -> Result<(String, toml::Table), InputError> {
+    let (base_label, base_table, base_text) = match base {
         toml::Value::String(rel) => {
             let base_path: PathBuf = base_dir.join(&rel);
             let label = base_path.display().to_string();
@@ -135,17 +144,34 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
         }
         toml::Value::Table(t) => (format!("{file_label} [base]"), t, None),
         other => {
-            return Err(err("base", format!("must be a case file path or a [base] table, got a {}", other.type_str())))
+            return Err(InputError::new(
+                file_label,
+                "base",
+                format!("must be a case file path or a [base] table, got a {}", other.type_str()),
+            ))
         }
     };
     resolve_table(base_table.clone(), &base_label, base_text.as_deref())?;
+    Ok((base_label, base_table))
+}
 
+/// Expands `axes` over `base_table` into the cases of a sweep (the rules of the module docs);
+/// `file_label` names the sweep (or calibration) file in errors, `base_label` is kept as
+/// [`Sweep::base_label`].
+pub fn expand_sweep(
+    file_label: &str,
+    base_label: String,
+    base_table: &toml::Table,
+    mode: SweepMode,
+    axes: &[SweepAxis],
+) -> Result<Sweep, InputError> {
+    let err = |key: &str, reason: String| InputError::new(file_label, key, reason);
     // Axes: valid paths, scalar values, no duplicates.
-    if file.axis.is_empty() {
+    if axes.is_empty() {
         return Err(err("axis", "a sweep needs at least one [[axis]]".to_owned()));
     }
-    for (i, axis) in file.axis.iter().enumerate() {
-        if file.axis[..i].iter().any(|a| a.key == axis.key) {
+    for (i, axis) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|a| a.key == axis.key) {
             return Err(err(&axis.key, "the same key is swept by two axes".to_owned()));
         }
         if axis.values.is_empty() {
@@ -161,7 +187,7 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
         }
         let mut probe = toml::Table::new();
         apply_override(&mut probe, &axis.key, axis.values[0].clone()).map_err(|reason| err(&axis.key, reason))?;
-        if file.mode == SweepMode::Zip && axis.group.is_some() {
+        if mode == SweepMode::Zip && axis.group.is_some() {
             return Err(err(
                 &axis.key,
                 "`group` is only meaningful in cartesian mode (zip mode zips all axes)".to_owned(),
@@ -171,15 +197,15 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
 
     // Groups in order of first appearance; each a list of axis indices of equal length.
     let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
-    for (i, axis) in file.axis.iter().enumerate() {
-        let name = match (file.mode, &axis.group) {
+    for (i, axis) in axes.iter().enumerate() {
+        let name = match (mode, &axis.group) {
             (SweepMode::Zip, _) => "zip".to_owned(),
             (SweepMode::Cartesian, Some(g)) => format!("group:{g}"),
             (SweepMode::Cartesian, None) => format!("axis:{i}"),
         };
         match groups.iter_mut().find(|(n, _)| *n == name) {
             Some((_, members)) => {
-                let first = &file.axis[members[0]];
+                let first = &axes[members[0]];
                 if first.values.len() != axis.values.len() {
                     return Err(err(
                         &axis.key,
@@ -196,7 +222,7 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
             None => groups.push((name, vec![i])),
         }
     }
-    let lengths: Vec<usize> = groups.iter().map(|(_, m)| file.axis[m[0]].values.len()).collect();
+    let lengths: Vec<usize> = groups.iter().map(|(_, m)| axes[m[0]].values.len()).collect();
     let total = lengths.iter().try_fold(1usize, |acc, &l| acc.checked_mul(l)).unwrap_or(usize::MAX);
     if total > MAX_SWEEP_CASES {
         return Err(err("axis", format!("the sweep expands to {total} cases, more than {MAX_SWEEP_CASES}")));
@@ -206,14 +232,14 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
     let mut cases = Vec::with_capacity(total);
     let mut index = vec![0usize; groups.len()];
     for _ in 0..total {
-        let mut chosen = vec![0usize; file.axis.len()];
+        let mut chosen = vec![0usize; axes.len()];
         for (g, (_, members)) in groups.iter().enumerate() {
             for &a in members {
                 chosen[a] = index[g];
             }
         }
         let values: Vec<(String, toml::Value)> =
-            file.axis.iter().zip(&chosen).map(|(axis, &k)| (axis.key.clone(), axis.values[k].clone())).collect();
+            axes.iter().zip(&chosen).map(|(axis, &k)| (axis.key.clone(), axis.values[k].clone())).collect();
         let name = values.iter().map(|(k, v)| format!("{k}={}", folder_value(v))).collect::<Vec<_>>().join(",");
         let mut table = base_table.clone();
         for (key, value) in &values {
@@ -236,7 +262,7 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
             index[g] = 0;
         }
     }
-    Ok(Sweep { base_label, mode: file.mode, keys: file.axis.iter().map(|a| a.key.clone()).collect(), cases })
+    Ok(Sweep { base_label, mode, keys: axes.iter().map(|a| a.key.clone()).collect(), cases })
 }
 
 /// A value as written in a folder name: integers and floats in shortest form, strings as they

@@ -1,4 +1,4 @@
-//! Command-line interface: `fvpm run | check | sweep | correlations`.
+//! Command-line interface: `fvpm run | check | sweep | calibrate | correlations`.
 //!
 //! [`main_with_args`] is the whole program: `src/main.rs` only passes `std::env::args_os()` to
 //! it, and tests call it in-process. It never calls `process::exit`. Exit codes (contract):
@@ -6,6 +6,7 @@
 //! clap's own message), 1 a failed run.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
+mod calibrate;
 mod check;
 mod correlations;
 #[cfg(feature = "mpi")]
@@ -63,6 +64,8 @@ pub enum Command {
     Check(CheckArgs),
     /// Run a parameter study: one sub-folder per case plus DIR/sweep.csv.
     Sweep(SweepArgs),
+    /// Fit case parameters (e.g. J-C D2, D3) to a measured erosion-vs-angle table (Nelder-Mead over sweeps).
+    Calibrate(CalibrateArgs),
     /// Analytical erosion models for given impact conditions or a finished run.
     Correlations(CorrelationsArgs),
 }
@@ -170,6 +173,29 @@ impl SweepArgs {
     }
 }
 
+/// `fvpm calibrate CALIBRATION.toml [--out DIR] [--jobs N]`.
+#[derive(Debug, Clone, PartialEq, Args)]
+pub struct CalibrateArgs {
+    /// Calibration file (a base case, the measured CSV, the parameters with their ranges).
+    pub calibration: PathBuf,
+    /// Output folder [default: ./fvpm-out/STEM, STEM the calibration file's stem].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Angles run at the same time in each evaluation, each with ⌊threads / jobs⌋ solver threads (≥ 1).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub jobs: u32,
+}
+
+impl CalibrateArgs {
+    /// The output folder: `--out`, else `fvpm-out/<calibration file stem>`.
+    pub fn out_dir(&self) -> PathBuf {
+        match &self.out {
+            Some(out) => out.clone(),
+            None => Path::new(DEFAULT_OUT_ROOT).join(case_stem(&self.calibration)),
+        }
+    }
+}
+
 /// `fvpm correlations`: either impact conditions, or `--run DIR` for a finished run's impacts.
 #[derive(Debug, Clone, PartialEq, Args)]
 #[command(allow_negative_numbers = true)]
@@ -225,6 +251,7 @@ pub fn dispatch(cli: &Cli) -> Result<(), FvpmError> {
         Command::Run(args) => run::run_command(args, cli.verbosity()),
         Command::Check(args) => check::check_command(args),
         Command::Sweep(args) => sweep::sweep_command(args, cli.verbosity()),
+        Command::Calibrate(args) => calibrate::calibrate_command(args, cli.verbosity()),
         Command::Correlations(args) => correlations::correlations_command(args),
     }
 }
@@ -277,6 +304,8 @@ mod tests {
             &["fvpm", "check", "x.toml", "--json"],
             &["fvpm", "-q", "-v", "check", "x.toml"],
             &["fvpm", "sweep", "s.toml", "--jobs", "0"],
+            &["fvpm", "calibrate"],
+            &["fvpm", "calibrate", "c.toml", "--jobs", "0"],
             &["fvpm", "correlations"],
             &["fvpm", "correlations", "--run", "d", "--velocity", "3"],
             &["fvpm", "frobnicate"],

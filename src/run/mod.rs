@@ -8,7 +8,9 @@
 //! rewritten and `checkpoint.h5` is written atomically; a SIGINT/SIGTERM stops at the next
 //! step boundary with a checkpoint, so `--resume` continues bitwise where the run stopped.
 
+pub mod calibrate;
 pub mod impacts;
+pub mod nelder_mead;
 pub mod setup;
 pub mod steady;
 pub mod sweep_runner;

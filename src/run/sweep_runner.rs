@@ -391,12 +391,30 @@ fn case_label(opts: &SweepOptions, case: &SweepCase) -> String {
 /// The path given to the run for locating `materials/`: the base case file when there is one,
 /// else the sweep file.
 fn material_anchor(sweep: &Sweep, opts: &SweepOptions) -> PathBuf {
-    let base = PathBuf::from(&sweep.base_label);
+    material_anchor_of(&sweep.base_label, &opts.sweep_path)
+}
+
+/// The path that locates `materials/` for a sweep whose base is `base_label` in the sweep (or
+/// calibration) file `file`: the base case file when there is one, else `file`.
+pub fn material_anchor_of(base_label: &str, file: &Path) -> PathBuf {
+    let base = PathBuf::from(base_label);
     if base.is_file() {
         base
     } else {
-        opts.sweep_path.clone()
+        file.to_path_buf()
     }
+}
+
+/// The `case.toml` in case `sc`'s folder under `out_dir` when it describes another case than
+/// `sc` (the thread count aside, which the sweep sets per job); `None` when it matches, or when
+/// there is no readable `case.toml`.
+pub fn recorded_case_differs(out_dir: &Path, sc: &SweepCase) -> Option<PathBuf> {
+    let path = case_dir(out_dir, sc).join("case.toml");
+    let mut ran = crate::case::load_case(&path).ok()?;
+    let mut want = sc.case.clone();
+    ran.numerics.threads = 0;
+    want.numerics.threads = 0;
+    (ran != want).then_some(path)
 }
 
 /// Warns when a skipped case's `case.toml` no longer matches the sweep (thread count aside).
@@ -405,12 +423,7 @@ fn warn_if_case_changed(sweep: &Sweep, k: usize, opts: &SweepOptions) {
         return;
     }
     let sc = &sweep.cases[k];
-    let path = case_dir(&opts.out_dir, sc).join("case.toml");
-    let Ok(mut ran) = crate::case::load_case(&path) else { return };
-    let mut want = sc.case.clone();
-    ran.numerics.threads = 0;
-    want.numerics.threads = 0;
-    if ran != want {
+    if let Some(path) = recorded_case_differs(&opts.out_dir, sc) {
         log_line!(
             "sweep: warning: {} differs from the sweep's case {}; keeping its completed result (delete the folder to \
              run it again)",
