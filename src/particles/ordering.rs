@@ -125,8 +125,8 @@ mod tests {
         let mut ids0 = before.id.clone();
         ids0.sort_unstable();
         assert_eq!(ids, ids0, "not a permutation");
-        for k in 0..p.len() {
-            let old = acc[k].x as usize;
+        for (k, a) in acc.iter().enumerate() {
+            let old = a.x as usize;
             assert_eq!(p.id[k], before.id[old], "fields and extra array permuted differently");
             assert_eq!(p.position[k], before.position[old]);
         }
