@@ -11,7 +11,7 @@
 //!
 //! Each sphere is processed independently ([`interaction::process_sphere`]), in parallel. A
 //! sphere only needs re-evaluation when its neighbourhood has changed shape: [`Geometry::compute`]
-//! takes an optional per-particle mask so the solver can refresh only deformed neighbourhoods
+//! takes an optional list of spheres so the solver can refresh only deformed neighbourhoods
 //! (the amortisation strategy documented in BENCHMARKS.md).
 
 pub mod interaction;
@@ -47,10 +47,14 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// Evaluates the spheres `i` with `mask[i]` (all when `mask` is `None`). `weights` are the
-    /// kernel weights wᵢ (1 for every live particle; a fading particle has 0 < w < 1).
-    /// When the neighbour lists changed since the last call, every sphere must be evaluated.
-    pub fn compute(&mut self, x: &[Vec3], h: &[f64], w: &[f64], nb: &NeighbourCsr, mask: Option<&[bool]>) {
+    /// Evaluates the spheres listed in `subset` (all when `None`). `weights` are the kernel
+    /// weights wᵢ (1 for every live particle; a fading particle has 0 < w < 1). When the
+    /// neighbour lists changed since the last call, every sphere must be evaluated.
+    ///
+    /// A subset is given as a list, not a mask, so that the parallel loop splits the work by
+    /// sphere count: the deformed spheres of an impact sit in one block of indices, which a
+    /// split of the index range would hand to a single thread.
+    pub fn compute(&mut self, x: &[Vec3], h: &[f64], w: &[f64], nb: &NeighbourCsr, subset: Option<&[u32]>) {
         let n = x.len();
         let m = nb.index.len();
         self.gamma_on.resize(m, Vec3::zeros());
@@ -66,12 +70,10 @@ impl Geometry {
         let bv = SyncSlice::new(&mut self.boundary_vector);
         let ba = SyncSlice::new(&mut self.boundary_area);
         let ar = SyncSlice::new(&mut self.arcs);
-        (0..n).into_par_iter().with_min_len(16).for_each(|j| {
-            if let Some(mk) = mask {
-                if !mk[j] {
-                    return;
-                }
-            }
+        let count = subset.map_or(n, <[u32]>::len);
+        let min_len = if subset.is_some() { 1 } else { 16 };
+        (0..count).into_par_iter().with_min_len(min_len).for_each(|k| {
+            let j = subset.map_or(k, |l| l[k] as usize);
             let r = nb.range(j);
             let idx = &nb.index[r.clone()];
             // SAFETY: sphere j owns its CSR slots and its per-particle entries.

@@ -25,6 +25,7 @@ use crate::geometry::Geometry;
 use crate::material::{Constitutive, ConstitutiveError, Material, PointInput};
 use crate::math::{Mat3, SymTensor3, Vec3};
 use crate::neighbours::NeighbourSearch;
+use crate::par::SyncSlice;
 use crate::particles::{ParticleId, Particles};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -293,6 +294,8 @@ struct Amortisation {
     prev_scalar: Vec<f64>,
     prev_rel: Vec<Vec3>,
     mask: Vec<bool>,
+    /// The spheres to re-evaluate this step (ascending), from `mask`.
+    list: Vec<u32>,
     rate: Vec<f64>,
     valid: bool,
     /// Sphere evaluations so far and particle-steps so far (the amortisation ratio).
@@ -413,19 +416,29 @@ impl Solver {
             self.geometry.gamma_on.resize(nb.index.len(), Vec3::zeros());
             self.geometry.scalar_on.resize(nb.index.len(), 0.0);
             am.rel_ref.resize(nb.index.len(), Vec3::zeros());
-            for j in 0..n {
-                let new = nb.range(j);
-                let old = am.prev.range(j);
-                if nb.index[new.clone()] == am.prev.index[old.clone()] {
-                    for (sn, so) in new.zip(old) {
-                        self.geometry.gamma_on[sn] = am.prev_gamma[so];
-                        self.geometry.scalar_on[sn] = am.prev_scalar[so];
-                        am.rel_ref[sn] = am.prev_rel[so];
+            {
+                let g = SyncSlice::new(&mut self.geometry.gamma_on);
+                let sc = SyncSlice::new(&mut self.geometry.scalar_on);
+                let rr = SyncSlice::new(&mut am.rel_ref);
+                let (prev, pg, ps, pr) = (&am.prev, &am.prev_gamma, &am.prev_scalar, &am.prev_rel);
+                am.mask.par_iter_mut().enumerate().with_min_len(64).for_each(|(j, m)| {
+                    let new = nb.range(j);
+                    let old = prev.range(j);
+                    *m = nb.index[new.clone()] != prev.index[old.clone()];
+                    if !*m {
+                        // SAFETY: row j owns its slots `new` in the three arrays.
+                        let (gs, ss, rs) = unsafe {
+                            (
+                                g.slice_mut(new.start, new.end),
+                                sc.slice_mut(new.start, new.end),
+                                rr.slice_mut(new.start, new.end),
+                            )
+                        };
+                        gs.copy_from_slice(&pg[old.clone()]);
+                        ss.copy_from_slice(&ps[old.clone()]);
+                        rs.copy_from_slice(&pr[old]);
                     }
-                    am.mask[j] = false;
-                } else {
-                    am.mask[j] = true;
-                }
+                });
             }
             am.prev.clone_from(nb);
         } else {
@@ -442,14 +455,23 @@ impl Solver {
                 *m = nb.range(j).any(|s| (x[nb.index[s] as usize] - x[j] - rel[s]).norm() > lim);
             });
         }
-        self.geometry.compute(x, &p.support_radius, &self.weights, nb, Some(&am.mask));
-        for j in 0..n {
-            if am.mask[j] {
-                am.evaluated += 1;
-                for s in nb.range(j) {
-                    am.rel_ref[s] = x[nb.index[s] as usize] - x[j];
+        if am.list.capacity() < n {
+            am.list.reserve(n - am.list.len());
+        }
+        am.list.clear();
+        am.list.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
+        self.geometry.compute(x, &p.support_radius, &self.weights, nb, Some(&am.list));
+        am.evaluated += am.list.len() as u64;
+        {
+            let rr = SyncSlice::new(&mut am.rel_ref);
+            am.list.par_iter().for_each(|&j| {
+                let (j, r) = (j as usize, nb.range(j as usize));
+                // SAFETY: row j owns its slots.
+                let rs = unsafe { rr.slice_mut(r.start, r.end) };
+                for (k, s) in r.enumerate() {
+                    rs[k] = x[nb.index[s] as usize] - x[j];
                 }
-            }
+            });
         }
         // Volumes follow the exact rate of the current interaction vectors.
         let dt = step_dt.unwrap_or(0.0);
