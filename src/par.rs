@@ -4,6 +4,7 @@
 //! write disjoint slots of one buffer without locks; [`chunked_sum`] is the fixed-order float
 //! reduction that keeps results bitwise independent of the thread count.
 
+use rayon::prelude::*;
 use std::marker::PhantomData;
 
 /// A slice that rayon tasks may write at disjoint indices.
@@ -43,19 +44,61 @@ impl<'a, T> SyncSlice<'a, T> {
     }
 }
 
-/// Sum of `f(i)` for `i in 0..n` in index order (sequential: deterministic and allocation-free;
-/// the per-step reductions are a few flops per particle, far below the geometry's cost).
+/// Number of fixed chunks of [`chunked_sum`]: the partial sums live in a stack array.
+const CHUNKS: usize = 64;
+/// Below this length the sum is one sequential loop (a parallel split would cost more).
+const PARALLEL_FROM: usize = 8192;
+
+/// Sum of `f(i)` for `i in 0..n`, bitwise independent of the thread count: the range is cut
+/// into [`CHUNKS`] chunks whose bounds depend on `n` alone, each chunk is summed in index order
+/// (in parallel), and the partial sums are added in chunk order. No allocation.
 pub fn chunked_sum<F>(n: usize, f: F) -> f64
 where
-    F: Fn(usize) -> f64,
+    F: Fn(usize) -> f64 + Sync,
 {
-    (0..n).fold(0.0, |a, i| a + f(i))
+    if n < PARALLEL_FROM {
+        return (0..n).fold(0.0, |a, i| a + f(i));
+    }
+    let len = n.div_ceil(CHUNKS);
+    let mut part = [0.0f64; CHUNKS];
+    part.par_iter_mut().enumerate().for_each(|(c, s)| {
+        *s = (c * len..((c + 1) * len).min(n)).fold(0.0, |a, i| a + f(i));
+    });
+    part.iter().fold(0.0, |a, s| a + s)
 }
 
 /// Vector version of [`chunked_sum`].
 pub fn chunked_sum_vec3<F>(n: usize, f: F) -> crate::math::Vec3
 where
-    F: Fn(usize) -> crate::math::Vec3,
+    F: Fn(usize) -> crate::math::Vec3 + Sync,
 {
-    (0..n).fold(crate::math::Vec3::zeros(), |a, i| a + f(i))
+    use crate::math::Vec3;
+    if n < PARALLEL_FROM {
+        return (0..n).fold(Vec3::zeros(), |a, i| a + f(i));
+    }
+    let len = n.div_ceil(CHUNKS);
+    let mut part = [Vec3::zeros(); CHUNKS];
+    part.par_iter_mut().enumerate().for_each(|(c, s)| {
+        *s = (c * len..((c + 1) * len).min(n)).fold(Vec3::zeros(), |a, i| a + f(i));
+    });
+    part.iter().fold(Vec3::zeros(), |a, s| a + s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunked_sum_is_the_same_on_one_and_two_threads_and_close_to_the_exact_sum() {
+        let n = 100_003;
+        let f = |i: usize| 1.0 / (1.0 + i as f64);
+        let run = |t: usize| {
+            rayon::ThreadPoolBuilder::new().num_threads(t).build().map(|p| p.install(|| chunked_sum(n, f))).ok()
+        };
+        let (a, b) = (run(1), run(2));
+        assert!(a.is_some());
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        let seq = (0..n).fold(0.0, |a, i| a + f(i));
+        assert!((a.unwrap_or(0.0) - seq).abs() < 1e-12 * seq);
+    }
 }
