@@ -57,6 +57,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("numerics.ale_distortion", "– (fraction of Δx)"),
     ("numerics.threads", "–"),
     ("steady.min_impacts", "impacts"),
+    ("steady.min_eroded_particles", "particles (ρ₀Δx³)"),
     ("steady.early_stop", "–"),
     ("steady.confidence", "–"),
 ];

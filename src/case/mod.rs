@@ -167,6 +167,8 @@ pub struct NumericsInput {
 pub struct SteadyInput {
     /// See [`Steady::min_impacts`].
     pub min_impacts: Option<u32>,
+    /// See [`Steady::min_eroded_particles`].
+    pub min_eroded_particles: Option<u32>,
     /// See [`Steady::early_stop`].
     pub early_stop: Option<bool>,
     /// See [`Steady::confidence`].
@@ -361,9 +363,13 @@ impl Default for Numerics {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Steady {
-    /// Fewest impacts in the steady part before a rate is reported, ≥ 2 (a slope needs two
-    /// points) \[20\].
+    /// Fewest impacts in the steady part before the rate counts as steady (and before an early
+    /// stop), ≥ 2 (a slope needs two points; below 4 acts as 4) \[20\].
     pub min_impacts: u32,
+    /// Least mass eroded over the steady part, in finest-particle masses ρ₀Δx³, before a rate
+    /// counts as steady: erosion comes in whole particles, so a slope over a few removals is
+    /// not a rate \[10\].
+    pub min_eroded_particles: u32,
     /// Stop the run once the rate is steady and its confidence interval is settled [false].
     pub early_stop: bool,
     /// Confidence level of the reported interval, in (0, 1) [0.95].
@@ -372,7 +378,7 @@ pub struct Steady {
 
 impl Default for Steady {
     fn default() -> Self {
-        Steady { min_impacts: 20, early_stop: false, confidence: 0.95 }
+        Steady { min_impacts: 20, min_eroded_particles: 10, early_stop: false, confidence: 0.95 }
     }
 }
 
@@ -484,6 +490,7 @@ impl Case {
             },
             steady: Steady {
                 min_impacts: s.min_impacts.unwrap_or(ds.min_impacts),
+                min_eroded_particles: s.min_eroded_particles.unwrap_or(ds.min_eroded_particles),
                 early_stop: s.early_stop.unwrap_or(ds.early_stop),
                 confidence: s.confidence.unwrap_or(ds.confidence),
             },

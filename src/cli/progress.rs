@@ -11,6 +11,9 @@ pub struct Progress {
     tty: bool,
     last: Instant,
     started: Instant,
+    /// Impacts already done when this session started (a resumed run), and the time the
+    /// first impact of this session finished: the ETA uses this session's impacts only.
+    done_at_start: Option<usize>,
 }
 
 impl Progress {
@@ -22,6 +25,7 @@ impl Progress {
             tty: std::io::stderr().is_terminal(),
             last: Instant::now(),
             started: Instant::now(),
+            done_at_start: None,
         }
     }
 
@@ -36,9 +40,17 @@ impl Progress {
         }
         self.last = Instant::now();
         let rate = session_steps as f64 / wall.max(1e-9);
-        let per_impact = self.started.elapsed().as_secs_f64() / (done as f64 + 0.5);
-        let eta = per_impact * (self.total.saturating_sub(done)) as f64;
-        let line = format!("impact {}/{} | step {steps} | {rate:.0} steps/s | ETA {eta:.0} s", done + 1, self.total);
+        let base = *self.done_at_start.get_or_insert(done);
+        // ETA from the impacts finished in this session (none yet: unknown); an upper bound
+        // when the run stops early once steady.
+        let finished = done.saturating_sub(base);
+        let eta = if finished == 0 {
+            "–".to_string()
+        } else {
+            let per_impact = self.started.elapsed().as_secs_f64() / finished as f64;
+            format!("{:.0} s", per_impact * (self.total.saturating_sub(done)) as f64)
+        };
+        let line = format!("impact {}/{} | step {steps} | {rate:.0} steps/s | ETA {eta}", done + 1, self.total);
         let mut e = std::io::stderr();
         if self.tty {
             let _ = write!(e, "\r{line}   ");

@@ -238,7 +238,13 @@ impl Simulation {
     fn steady_estimate(&self) -> steady::SteadyEstimate {
         let x: Vec<f64> = self.state.impacts.iter().map(|r| r.cumulative_erodent_mass_kg).collect();
         let y: Vec<f64> = self.state.impacts.iter().map(|r| r.cumulative_eroded_mass_kg).collect();
-        steady::detect_steady(&x, &y, &steady::SteadyParams::default())
+        // The steady part holds `min_impacts` impacts and `min_eroded_particles` finest particles.
+        let particle = self.solver.material.density0 * self.case.target.finest_spacing.powi(3);
+        let params = steady::SteadyParams {
+            min_points: self.case.steady.min_impacts as usize,
+            min_eroded: f64::from(self.case.steady.min_eroded_particles) * particle,
+        };
+        steady::detect_steady(&x, &y, &params)
     }
 
     /// Places sphere `k` just above the surface on its incoming trajectory.

@@ -25,6 +25,8 @@
 //!    t quantile from [`student_t_quantile`]. The interval is conditional on `b̂`.
 //! 3. **Steady verdict.** `steady = true` only when all hold:
 //!    * `m ≥ min_points` (and `m ≥ 4`),
+//!    * at least `min_eroded` kg eroded over the steady part, `y_{n−1} − y_b̂ ≥ min_eroded`
+//!      (erosion is counted in whole particles: a slope over a handful of removals is noise),
 //!    * the slope is positive and significantly so: `Ê − ci95 > 0`,
 //!    * no curvature remains on the steady part: fitting `y = a + b u + c u²` (with `u` the
 //!      centred, scaled `x`) to the same points, the quadratic coefficient is not significant,
@@ -48,11 +50,16 @@ pub struct SteadyParams {
     /// Least number of impacts on the steady part before `steady` can be `true`
     /// (values below 4 act as 4, the quadratic test needs 4). Default 6.
     pub min_points: usize,
+    /// Least mass eroded over the steady part, `y_{n−1} − y_b̂` (kg), before `steady` can be
+    /// `true`. Erosion comes in whole particles, so a slope resting on a few removal events
+    /// (or on round-off-sized mass hand-overs during incubation) is no rate; the run sets this
+    /// to a number of finest-particle masses. Default 0.
+    pub min_eroded: f64,
 }
 
 impl Default for SteadyParams {
     fn default() -> Self {
-        SteadyParams { min_points: 6 }
+        SteadyParams { min_points: 6, min_eroded: 0.0 }
     }
 }
 
@@ -189,8 +196,9 @@ pub fn detect_steady(
     let f = fit_line(&x[b..], &y[b..]);
     let ci95 = slope_ci95(&f, m);
     let significant = f.slope > 0.0 && f.slope - ci95 > 0.0 && f.sxx > 0.0;
+    let enough = y[n - 1] - y[b] >= params.min_eroded;
     SteadyEstimate {
-        steady: m >= m_min && significant && straight,
+        steady: m >= m_min && significant && straight && enough,
         rate: f.slope,
         ci95,
         from_index: Some(b),
@@ -511,7 +519,34 @@ mod tests {
         assert!(!detect_steady(&x, &y, &SteadyParams::default()).steady);
         // More points required than available after any breakpoint.
         let y: Vec<f64> = x.iter().map(|v| 2.0 * v).collect();
-        assert!(!detect_steady(&x, &y, &SteadyParams { min_points: 25 }).steady);
-        assert!(detect_steady(&x, &y, &SteadyParams { min_points: 20 }).steady);
+        assert!(!detect_steady(&x, &y, &SteadyParams { min_points: 25, ..Default::default() }).steady);
+        assert!(detect_steady(&x, &y, &SteadyParams { min_points: 20, ..Default::default() }).steady);
+    }
+
+    #[test]
+    fn a_few_round_off_sized_steps_during_incubation_are_not_steady() {
+        // The long validation run's curve after 29 impacts: zero, then two hand-overs of a few
+        // 1e-15 kg (a fraction of one particle's 6.6e-13 kg). A positive, "significant" slope
+        // over 7 points, but no erosion.
+        let m = 1.62e-9; // erodent mass per impact (kg)
+        let x: Vec<f64> = (1..=29).map(|k| k as f64 * m).collect();
+        let mut y = vec![0.0; 29];
+        for (k, v) in y.iter_mut().enumerate() {
+            if k >= 23 {
+                *v = -2.994e-15;
+            }
+            if k >= 26 {
+                *v = -2.435e-15;
+            }
+        }
+        let particle = 4430.0 * 5.3e-6f64.powi(3);
+        let loose = detect_steady(&x, &y, &SteadyParams { min_points: 6, min_eroded: 0.0 });
+        let strict = detect_steady(&x, &y, &SteadyParams { min_points: 6, min_eroded: 10.0 * particle });
+        assert!(!strict.steady, "{strict:?}");
+        // The same rule does not hide real erosion: 2 particles per impact from impact 10 on.
+        let y2: Vec<f64> = (0..29).map(|k| if k < 10 { 0.0 } else { (k - 9) as f64 * 2.0 * particle }).collect();
+        let real = detect_steady(&x, &y2, &SteadyParams { min_points: 6, min_eroded: 10.0 * particle });
+        assert!(real.steady, "{real:?}");
+        assert!(loose.steady, "without the mass rule the curve passes every other check: {loose:?}");
     }
 }
