@@ -6,14 +6,16 @@ use fvpm::material::ModelName;
 use fvpm::math::{SymTensor3, Vec3};
 use fvpm::solver::{Solver, SolverParams};
 
-/// A wave packet of wavelength `ppw`·Δx travelling +x along an `nyz`×`nyz` column whose lateral
-/// velocity is held at zero (uniaxial strain), with the production geometry amortisation.
-/// Returns (speed of the kinetic-energy centroid of the central core, c_L, energy lost).
-///
-/// Free-surface particles see a moment matrix with M_xx < 1 (their bulging supports hold mass
-/// that the uncorrected momentum flux under-weights), which slows waves along the surface; the
-/// core of a 7×7 column is interior (M = I) and carries the bulk wave.
-fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
+/// A plane wave packet of wavelength `ppw`·Δx on an `nyz`×`nyz` column, its velocity held to x
+/// (uniaxial strain), with the production geometry amortisation; masses are ρ₀Vᵢ of the
+/// undisplaced lattice, particle `i` taking that of particle `mass_of(i, nx)`. Returns the
+/// world, the solver, c_L, the wavenumber k and the period λ/c_L.
+fn packet_setup(
+    ppw: f64,
+    travel_wavelengths: f64,
+    nyz: usize,
+    mass_of: impl Fn(usize, usize) -> usize,
+) -> (fvpm::solver::World, Solver, f64, f64, f64) {
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
     let dx = 5.0e-6;
     let lambda = ppw * dx;
@@ -27,6 +29,7 @@ fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
     let xi = |x: f64| amp * (k * (x - x0)).sin() * (-((x - x0) / width).powi(2)).exp();
     let dxi = |x: f64| (xi(x + 1e-3 * dx) - xi(x - 1e-3 * dx)) / (2e-3 * dx);
     let g = mat.shear_modulus();
+    let p_ref = p.clone();
     for i in 0..p.len() {
         let x = p.position[i].x;
         let e = dxi(x);
@@ -41,122 +44,46 @@ fn packet(ppw: f64, travel_wavelengths: f64, nyz: usize) -> (f64, f64, f64) {
         ..Default::default()
     };
     let cc = contact_for(&mat, 1.0, 0.0);
-    // Masses from the undisplaced lattice: ρ₀ V of the reference configuration.
-    let mut p_ref = p.clone();
-    for i in 0..p.len() {
-        p_ref.position[i].x -= xi(p_ref.position[i].x);
-    }
     let (w_ref, _) = setup(p_ref, mat.clone(), params.clone(), cc);
-    let (mut w, mut s) = setup(p, mat, params, cc);
-    w.particles.mass.clone_from(&w_ref.particles.mass);
+    let (mut w, s) = setup(p, mat, params, cc);
+    for i in 0..w.particles.len() {
+        w.particles.mass[i] = w_ref.particles.mass[mass_of(i, nx)];
+    }
     w.initial_mass = w.particles.total_mass();
-    let mid = (nyz as f64 - 1.0) * 0.5 * dx;
-    let centroid = |w: &fvpm::solver::World| {
-        let p = &w.particles;
-        let (mut a, mut b) = (0.0, 0.0);
-        for i in 0..p.len() {
-            if (p.position[i].y - mid).abs() > 1.01 * dx || (p.position[i].z - mid).abs() > 1.01 * dx {
-                continue;
-            }
-            let e = p.mass[i] * p.velocity[i].x.powi(2);
-            a += e * p.position[i].x;
-            b += e;
-        }
-        (a / b, b)
-    };
-    // Let the start-up transient settle for one period, then measure.
-    let period = lambda / c;
+    (w, s, c, k, lambda / c)
+}
+
+/// Relative energy lost by a packet ([`packet_setup`]) over `travel_wavelengths` of travel,
+/// after one period of start-up, on an `nyz`×`nyz` column with free lateral surfaces.
+fn packet_energy_loss(ppw: f64, travel_wavelengths: f64, nyz: usize) -> f64 {
+    let (mut w, mut s, _, _, period) = packet_setup(ppw, travel_wavelengths, nyz, |i, _| i);
     while w.time < period {
         let dt = s.stable_dt(&w);
         s.step(&mut w, dt).expect("step");
     }
-    // Carrier phase of the core velocity, A(t) = Σ u_x e^{−ikx}: u ∝ sin(k(x − ct)) gives
-    // arg A = −k c t + const, so the phase speed is −(d arg A/dt)/k.
-    let phase = |w: &fvpm::solver::World| {
-        let p = &w.particles;
-        let (mut re, mut im) = (0.0, 0.0);
-        for i in 0..p.len() {
-            if (p.position[i].y - mid).abs() > 1.01 * dx || (p.position[i].z - mid).abs() > 1.01 * dx {
-                continue;
-            }
-            let (sn, cs) = (k * p.position[i].x).sin_cos();
-            re += p.velocity[i].x * cs;
-            im -= p.velocity[i].x * sn;
-        }
-        im.atan2(re)
-    };
-    let t1 = w.time;
-    let e1 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
-    let (mut last, mut unwrapped) = (phase(&w), 0.0);
-    let phi1 = last;
-    let _ = centroid;
+    let (t1, e1) = (w.time, Solver::kinetic_energy(&w) + s.elastic_energy(&w));
     while w.time < t1 + travel_wavelengths * period {
         let dt = s.stable_dt(&w);
         s.step(&mut w, dt).expect("step");
-        let ph = phase(&w);
-        let mut d = ph - last;
-        while d > std::f64::consts::PI {
-            d -= 2.0 * std::f64::consts::PI;
-        }
-        while d < -std::f64::consts::PI {
-            d += 2.0 * std::f64::consts::PI;
-        }
-        unwrapped += d;
-        last = ph;
     }
-    let _ = phi1;
-    let t2 = w.time;
     let e2 = Solver::kinetic_energy(&w) + s.elastic_energy(&w);
-    (-unwrapped / (k * (t2 - t1)), c, (e1 - e2) / e1)
+    (e1 - e2) / e1
 }
 
 /// Phase speed of a wave packet of wavelength `ppw`·Δx in the bulk: a column `ny`×`ny` wide
 /// whose every line follows its central line (particle state copied after each step), so the
 /// central line is interior and sees an unbounded lattice in uniaxial strain, with no free
 /// lateral surfaces (whose bumpy union-of-spheres boundary gives M_xx < 1 and slower waves).
-/// Returns (phase speed, c_L).
+/// The phase is the carrier's, `arg Σ uₓ e^{−ikx}` over the central line (`u ∝ sin(k(x − ct))`
+/// gives `−kct + const`). Returns (phase speed, c_L).
 fn bulk_phase_speed(ppw: f64, travel_wavelengths: f64) -> (f64, f64) {
-    let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
-    let dx = 5.0e-6;
     let ny = 9; // 4 image layers on each side of the central line: beyond 2h = 2.1 Δx twice
-    let lambda = ppw * dx;
-    let width = 1.2 * lambda;
-    let nx = ((6.0 * width + travel_wavelengths * lambda) / dx).ceil() as usize;
-    let mut p = block(nx, ny, ny, dx);
-    let c = (mat.elastic.p_wave_modulus() / mat.density0).sqrt();
-    let x0 = 3.0 * width;
-    let k = 2.0 * std::f64::consts::PI / lambda;
-    let amp = 1.0e-4 * dx;
-    let xi = |x: f64| amp * (k * (x - x0)).sin() * (-((x - x0) / width).powi(2)).exp();
-    let dxi = |x: f64| (xi(x + 1e-3 * dx) - xi(x - 1e-3 * dx)) / (2e-3 * dx);
-    let g = mat.shear_modulus();
-    for i in 0..p.len() {
-        let x = p.position[i].x;
-        let e = dxi(x);
-        p.position[i].x += xi(x);
-        p.velocity[i] = Vec3::new(-c * e, 0.0, 0.0);
-        p.stress_dev[i] = SymTensor3([e, 0.0, 0.0, 0.0, 0.0, 0.0]).dev().scale(2.0 * g);
-    }
-    let params = SolverParams {
-        gravity: Vec3::zeros(),
-        velocity_constraint: Vec3::new(1.0, 0.0, 0.0),
-        geometry_tolerance: 0.002,
-        ..Default::default()
-    };
-    let cc = contact_for(&mat, 1.0, 0.0);
-    let mut p_ref = p.clone();
-    for i in 0..p.len() {
-        p_ref.position[i].x -= xi(p_ref.position[i].x);
-    }
-    let (w_ref, _) = setup(p_ref, mat.clone(), params.clone(), cc);
-    let (mut w, mut s) = setup(p, mat, params, cc);
-    // Every particle takes the mass, and after each step the state, of the central-line
-    // particle with the same x index (block order: i + nx (j + ny k)).
-    let centre = |i: usize| i % nx + nx * (ny / 2 + ny * (ny / 2));
-    for i in 0..w.particles.len() {
-        w.particles.mass[i] = w_ref.particles.mass[centre(i)];
-    }
-    w.initial_mass = w.particles.total_mass();
+                // Every particle takes the mass, and after each step the state, of the central-line
+                // particle with the same x index (block order: i + nx (j + ny k)).
+    let centre_of = move |i: usize, nx: usize| i % nx + nx * (ny / 2 + ny * (ny / 2));
+    let (mut w, mut s, c, k, period) = packet_setup(ppw, travel_wavelengths, ny, centre_of);
+    let nx = w.particles.len() / (ny * ny);
+    let centre = |i: usize| centre_of(i, nx);
     let follow = |w: &mut fvpm::solver::World| {
         for i in 0..w.particles.len() {
             let c = centre(i);
@@ -184,7 +111,6 @@ fn bulk_phase_speed(ppw: f64, travel_wavelengths: f64) -> (f64, f64) {
         }
         im.atan2(re)
     };
-    let period = lambda / c;
     while w.time < period {
         let dt = s.stable_dt(&w);
         s.step(&mut w, dt).expect("step");
@@ -235,8 +161,8 @@ fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_a
 #[test]
 fn elastic_wave_dissipation_falls_with_resolution() {
     // Numerical dissipation over two wavelengths of travel at 10 and 20 ppw (3×3 column).
-    let (_, _, loss10) = packet(10.0, 2.0, 3);
-    let (_, _, loss20) = packet(20.0, 2.0, 3);
+    let loss10 = packet_energy_loss(10.0, 2.0, 3);
+    let loss20 = packet_energy_loss(20.0, 2.0, 3);
     let dorder = (loss10 / loss20).log2();
     eprintln!("energy lost over 2 λ: 10 ppw {loss10:.4}, 20 ppw {loss20:.4}; dissipation order {dorder:.2}");
     eprintln!("VERIFY name=waves.energy_loss_10ppw measured={loss10:e} expected=0 tolerance=0 unit=– cmp=info test=elastic_wave_dissipation_falls_with_resolution");

@@ -200,13 +200,7 @@ pub fn load_calibration(path: &Path) -> Result<Calibration, InputError> {
 pub fn parse_calibration_str(text: &str, file_label: &str, base_dir: &Path) -> Result<Calibration, InputError> {
     let table = parse_table(text, file_label)?;
     let file: CalibrationFile = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-        let key = e
-            .to_string()
-            .lines()
-            .rev()
-            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
-            .map(str::to_owned)
-            .unwrap_or_else(|| "calibration".to_owned());
+        let key = super::error_key_path(&e).unwrap_or_else(|| "calibration".to_owned());
         InputError::new(file_label, key, one_line(e.message()))
     })?;
     let err = |key: &str, reason: String| InputError::new(file_label, key, reason);

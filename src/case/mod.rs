@@ -552,14 +552,7 @@ pub(crate) fn resolve_table(
 ) -> Result<ResolvedCase, InputError> {
     check_unknown_keys(&table, file_label)?;
     let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-        // Deserialising from a span-less value appends "in `a.b`" naming the key path.
-        let shown = e.to_string();
-        let key = shown
-            .lines()
-            .rev()
-            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
-            .map(str::to_owned)
-            .unwrap_or_else(|| "case".to_owned());
+        let key = error_key_path(&e).unwrap_or_else(|| "case".to_owned());
         let mut reason = one_line(e.message());
         if let Some(text) = text {
             if let Err(located) = toml::from_str::<Case>(text) {
@@ -679,6 +672,15 @@ pub(crate) fn line_column(text: &str, offset: usize) -> String {
 }
 
 /// Collapses a possibly multi-line message into one line (the contract's one stderr line).
+/// The key path a deserialisation error names: deserialising from a span-less value appends
+/// "in `a.b`" to the message.
+pub(crate) fn error_key_path(e: &toml::de::Error) -> Option<String> {
+    e.to_string()
+        .lines()
+        .rev()
+        .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')).map(str::to_owned))
+}
+
 pub(crate) fn one_line(message: &str) -> String {
     message.split_whitespace().collect::<Vec<_>>().join(" ")
 }

@@ -114,13 +114,7 @@ pub fn load_sweep(path: &Path) -> Result<Sweep, InputError> {
 pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<Sweep, InputError> {
     let table = parse_table(text, file_label)?;
     let file: SweepFile = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-        let key = e
-            .to_string()
-            .lines()
-            .rev()
-            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
-            .map(str::to_owned)
-            .unwrap_or_else(|| "sweep".to_owned());
+        let key = super::error_key_path(&e).unwrap_or_else(|| "sweep".to_owned());
         InputError::new(file_label, key, super::one_line(e.message()))
     })?;
     let (base_label, base_table) = load_base(file.base, file_label, base_dir)?;

@@ -160,15 +160,8 @@ impl Rule {
 pub fn parse_constants_str(text: &str, file_label: &str) -> Result<Constants, InputError> {
     let table = parse_table(text, file_label)?;
     let constants: Constants = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-        // Deserialising from a span-less value appends "in `a.b`" naming the section or key.
-        let shown = e.to_string();
         let message = one_line(e.message());
-        let mut key = shown
-            .lines()
-            .rev()
-            .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
-            .map(str::to_owned)
-            .unwrap_or_default();
+        let mut key = crate::case::error_key_path(&e).unwrap_or_default();
         // Unknown and missing fields are reported on their section: append the field's name.
         for prefix in ["unknown field `", "missing field `"] {
             if let Some(field) = message.strip_prefix(prefix).and_then(|r| r.split('`').next()) {
