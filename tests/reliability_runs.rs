@@ -15,6 +15,7 @@ use std::time::{Duration, Instant, SystemTime};
 const TINY2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/tiny-2impacts.toml");
 const TINY4: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/tiny-4impacts.toml");
 const BLOW_UP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/blow-up.toml");
+const UNSTABLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/unstable-90deg.toml");
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fvpm-reliability-{}-{name}", std::process::id()));
@@ -213,6 +214,22 @@ fn resume_with_a_checkpoint_of_another_case_exits_2() {
 }
 
 // ------------------------------------------------------------------------------ failing run
+
+#[test]
+fn an_erodent_gaining_energy_stops_the_run_as_a_numerical_instability() {
+    // Without the energy check this case went on with the sphere thrown back at ~5× its speed
+    // (restitution 23) and hundreds of particles removed in one impact.
+    let dir = scratch("unstable");
+    let out = dir.join("out");
+    let (code, stderr) = fvpm(&["run", UNSTABLE, "--out", &s(&out), "-q", "--threads", "2"]);
+    assert_no_panic("unstable", &stderr);
+    assert_eq!(code, Some(1), "unstable: exit code {code:?}, expected 1; stderr: {stderr}");
+    let summary = read_summary(&out).unwrap_or_else(|e| panic!("summary.json after failure: {e}"));
+    assert_eq!(summary.status, RunStatus::Failed);
+    let reason = summary.failure_reason.clone().unwrap_or_default();
+    assert!(reason.contains("numerical instability") && reason.contains("numerics.cfl"), "{reason:?}");
+    assert!(summary.impacts.iter().all(|r| r.restitution < 1.0), "an impact with e >= 1 was recorded");
+}
 
 #[test]
 fn a_run_that_blows_up_stops_cleanly_with_exit_1() {

@@ -84,6 +84,11 @@ pub struct RunState {
 
 const STATE_FORMAT: &str = "fvpm-run-state-1";
 
+/// Relative kinetic-energy gain of the erodent above which a run stops as unstable (–).
+/// Physical gains are impossible for a rigid sphere on a target at rest; 5 % leaves room for the
+/// residual vibration a relaxation phase may leave.
+pub const ENERGY_GAIN_TOLERANCE: f64 = 0.05;
+
 /// Output folder files.
 pub struct OutputFiles {
     /// Folder.
@@ -188,6 +193,11 @@ impl Simulation {
                     return Err(FvpmError::Run(reason));
                 }
             };
+            if let Some(reason) = self.energy_gain() {
+                let _ = self.write_checkpoint(start);
+                self.write_summary(RunStatus::Failed, Some(reason.clone()), start, particle_steps)?;
+                return Err(FvpmError::Run(reason));
+            }
             session_steps += 1;
             particle_steps += n;
             self.state.steps_since_frame += 1;
@@ -226,6 +236,30 @@ impl Simulation {
             );
         }
         Ok(RunOutcome::Completed)
+    }
+
+    /// A rigid erodent hitting a target at rest can only lose energy: a sphere whose kinetic
+    /// energy (translation and spin) exceeds its incoming energy plus the work gravity can have
+    /// done by more than [`ENERGY_GAIN_TOLERANCE`] shows a numerical instability (an explicit step
+    /// too long for some particle). The run stops with the reason instead of going on with a
+    /// sphere thrown back at many times its speed.
+    fn energy_gain(&self) -> Option<String> {
+        let w = &self.state.world;
+        let (Some(sp), Some(cur)) = (w.sphere.as_ref(), self.state.current.as_ref()) else { return None };
+        let e_in = 0.5 * sp.mass * cur.recorder.v_in.norm_squared();
+        let g = self.solver.params.gravity.norm();
+        let fall = (cur.recorder.surface_z - (sp.position.z - sp.radius)).abs() + sp.radius;
+        let e = 0.5 * sp.mass * sp.velocity.norm_squared() + 0.5 * sp.inertia() * sp.angular_velocity.norm_squared();
+        let allowed = (e_in + sp.mass * g * fall) * (1.0 + ENERGY_GAIN_TOLERANCE);
+        (e > allowed).then(|| {
+            format!(
+                "numerical instability: the erodent's kinetic energy rose to {:.3}× its incoming value in impact {} \
+                 (t = {:e} s); reduce numerics.cfl",
+                e / e_in,
+                cur.index + 1,
+                w.time
+            )
+        })
     }
 
     fn steady_stop(&self) -> bool {
