@@ -50,7 +50,7 @@ const CHUNKS: usize = 64;
 const PARALLEL_FROM: usize = 8192;
 
 /// Sum of `f(i)` for `i in 0..n`, bitwise independent of the thread count: the range is cut
-/// into [`CHUNKS`] chunks whose bounds depend on `n` alone, each chunk is summed in index order
+/// into `CHUNKS` (64) chunks whose bounds depend on `n` alone, each chunk is summed in index order
 /// (in parallel), and the partial sums are added in chunk order. No allocation.
 pub fn chunked_sum<F>(n: usize, f: F) -> f64
 where

@@ -196,13 +196,7 @@ enum Stop {
 /// written.
 pub fn run_calibration(cal: &Calibration, opts: &CalibrateOptions) -> Result<CalibrationReport, FvpmError> {
     check_materials(cal, opts)?;
-    std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
-        FvpmError::Input(InputError::new(
-            opts.out_dir.display().to_string(),
-            "--out",
-            format!("cannot be created: {e}"),
-        ))
-    })?;
+    super::sweep_runner::create_out_dir(&opts.out_dir)?;
     // SIGINT/SIGTERM between two evaluations (each sweep has its own handlers while it runs):
     // stop before the next one instead of being killed or ignored.
     let stop = Arc::new(AtomicBool::new(false));

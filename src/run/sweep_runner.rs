@@ -196,6 +196,13 @@ impl SweepReport {
     }
 }
 
+/// Creates a study's `--out` folder (and its parents); failure is an input error naming it.
+pub(crate) fn create_out_dir(dir: &Path) -> Result<(), FvpmError> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        FvpmError::Input(InputError::new(dir.display().to_string(), "--out", format!("cannot be created: {e}")))
+    })
+}
+
 /// The cases process `rank` of `size` runs: `rank, rank + size, rank + 2·size, …` below
 /// `n_cases` (round-robin, so every process gets a spread of the axes). Empty when
 /// `rank >= size`; `size = 0` is taken as 1.
@@ -225,13 +232,7 @@ pub fn case_dir(out_dir: &Path, case: &SweepCase) -> PathBuf {
 /// Returns `Err` only when the sweep itself cannot go on (the sweep folder or `sweep.csv` cannot
 /// be written); a failing case is an outcome, not an error.
 pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, FvpmError> {
-    std::fs::create_dir_all(&opts.out_dir).map_err(|e| {
-        FvpmError::Input(InputError::new(
-            opts.out_dir.display().to_string(),
-            "--out",
-            format!("cannot be created: {e}"),
-        ))
-    })?;
+    create_out_dir(&opts.out_dir)?;
     let n = sweep.cases.len();
     let csv_path = opts.out_dir.join(SWEEP_CSV);
     let mine = assign_cases(n, opts.rank, opts.size);
