@@ -425,7 +425,11 @@ mod tests {
     const CSV: &str = "# synthetic\nangle_deg,erosion_rate_mg_per_g\n30, 2.0\n\n90,0.5\n";
 
     fn parse(text: &str) -> Result<Calibration, InputError> {
-        let dir = std::env::temp_dir().join(format!("fvpm-calibration-unit-{}", std::process::id()));
+        // One folder per call: tests run in parallel and would otherwise rewrite each other's
+        // table while it is read.
+        static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let k = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("fvpm-calibration-unit-{}-{k}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
         std::fs::write(dir.join("m.csv"), CSV).unwrap_or_else(|e| panic!("{e}"));
         parse_calibration_str(text, "c.toml", &dir)
