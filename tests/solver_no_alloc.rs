@@ -19,37 +19,31 @@ static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 /// `FVPM_ALLOC_BACKTRACE=1` prints a backtrace of every counted allocation (to find it).
 static DEBUG: AtomicBool = AtomicBool::new(false);
 
+/// Counts one allocation of `layout` when counting is on and this is a rayon worker thread.
+fn count(layout: &Layout) {
+    if COUNTING.load(Ordering::Relaxed) && rayon::current_thread_index().is_some() {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // The backtrace allocates: counting is off while it is taken.
+        if DEBUG.load(Ordering::Relaxed) && COUNTING.swap(false, Ordering::SeqCst) {
+            eprintln!("ALLOC {} bytes\n{}", layout.size(), std::backtrace::Backtrace::force_capture());
+            COUNTING.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) && rayon::current_thread_index().is_some() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            if DEBUG.load(Ordering::Relaxed) && COUNTING.swap(false, Ordering::SeqCst) {
-                eprintln!("ALLOC {} bytes\n{}", layout.size(), std::backtrace::Backtrace::force_capture());
-                COUNTING.store(true, Ordering::SeqCst);
-            }
-        }
+        count(&layout);
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) && rayon::current_thread_index().is_some() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            if DEBUG.load(Ordering::Relaxed) && COUNTING.swap(false, Ordering::SeqCst) {
-                eprintln!("ALLOC {}\n{}", layout.size(), std::backtrace::Backtrace::force_capture());
-                COUNTING.store(true, Ordering::SeqCst);
-            }
-        }
+        count(&layout);
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) && rayon::current_thread_index().is_some() {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            if DEBUG.load(Ordering::Relaxed) && COUNTING.swap(false, Ordering::SeqCst) {
-                eprintln!("ALLOC {}\n{}", layout.size(), std::backtrace::Backtrace::force_capture());
-                COUNTING.store(true, Ordering::SeqCst);
-            }
-        }
+        count(&layout);
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }

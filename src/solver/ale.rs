@@ -90,7 +90,9 @@ pub fn shift_velocities_into(
         .enumerate()
         .map(|(i, du)| {
             *du = Vec3::zeros();
-            if fixed[i] || dt <= 0.0 || params.distortion <= 0.0 {
+            // Fixed particles and their neighbours keep still: no material crosses the support.
+            let near_support = fixed[i] || nb.range(i).any(|s| fixed[nb.index[s] as usize]);
+            if near_support || dt <= 0.0 || params.distortion <= 0.0 {
                 return 0;
             }
             let mut e = centroid_offset(geom, nb, x, i) - reference[i];

@@ -736,7 +736,7 @@ impl Solver {
             return 0;
         }
         let nb = self.neighbours.exact();
-        let count = ale::shift_velocities_into(
+        ale::shift_velocities_into(
             &self.params.ale,
             &self.geometry,
             nb,
@@ -746,18 +746,7 @@ impl Solver {
             &self.ale_ref,
             dt,
             &mut self.ws.shift,
-        );
-        if count == 0 {
-            return 0;
-        }
-        let shift = &mut self.ws.shift;
-        let fixed = &p.fixed;
-        shift.par_iter_mut().enumerate().for_each(|(i, du)| {
-            if nb.range(i).any(|s| fixed[nb.index[s] as usize]) {
-                *du = Vec3::zeros();
-            }
-        });
-        shift.iter().filter(|d| **d != Vec3::zeros()).count()
+        )
     }
 
     /// Non-finite values, lost particles and non-positive volumes stop the run.
