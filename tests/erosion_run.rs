@@ -1,21 +1,21 @@
-//! A 10-impact coarse Johnson–Cook run (low-ductility damage set, cases/tests/erosion-10.toml)
+//! A 20-impact coarse Johnson–Cook run (low-ductility damage set, cases/tests/erosion-20.toml)
 //! through the real binary: non-zero erosion, the exact mass book, and summary.json consistent
 //! with impacts.csv.
 use std::process::Command;
 
 #[test]
-fn ten_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
-    let dir = std::env::temp_dir().join(format!("fvpm-erosion10-{}", std::process::id()));
+fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
+    let dir = std::env::temp_dir().join(format!("fvpm-erosion20-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let case = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/erosion-10.toml");
+    let case = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/erosion-20.toml");
     let st =
         Command::new(env!("CARGO_BIN_EXE_fvpm")).args(["-q", "run", case, "--out"]).arg(&dir).status().expect("run");
     assert!(st.success(), "run failed: {st}");
     let s = fvpm::io::summary::read_summary(&dir).expect("summary");
     let rows = fvpm::io::summary::read_impacts_csv(&dir).expect("impacts.csv");
-    assert_eq!(s.n_impacts, 10);
-    assert_eq!(rows.len(), 10);
-    assert!(s.eroded_mass_kg > 0.0, "no erosion in 10 impacts");
+    assert_eq!(s.n_impacts, 20);
+    assert_eq!(rows.len(), 20);
+    assert!(s.eroded_mass_kg > 0.0, "no erosion in 20 impacts");
     assert!(s.mean_failure_plastic_strain.is_some() && s.mean_plastic_work_density_at_failure_j_per_m3.is_some());
     // Mass book: remaining + eroded = initial, to round-off.
     let book = s.target_mass_kg + s.eroded_mass_kg;
@@ -32,7 +32,7 @@ fn ten_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
     assert_eq!(last.cumulative_eroded_mass_kg.to_bits(), s.eroded_mass_kg.to_bits());
     assert_eq!(last.cumulative_erodent_mass_kg.to_bits(), s.erodent_mass_kg.to_bits());
     let m = 3100.0 * std::f64::consts::PI * 1.0e-4f64.powi(3) / 6.0;
-    assert!((s.erodent_mass_kg - 10.0 * m).abs() < 1e-12 * s.erodent_mass_kg);
+    assert!((s.erodent_mass_kg - 20.0 * m).abs() < 1e-12 * s.erodent_mass_kg);
     for (k, (a, b)) in rows.iter().zip(&s.impacts).enumerate() {
         assert_eq!(a, b, "impact {k}: impacts.csv and summary.json differ");
     }

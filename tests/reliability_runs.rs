@@ -15,7 +15,7 @@ use std::time::{Duration, Instant, SystemTime};
 const TINY2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/tiny-2impacts.toml");
 const TINY4: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/tiny-4impacts.toml");
 const BLOW_UP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/blow-up.toml");
-const UNSTABLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/unstable-90deg.toml");
+const CRATER_LIP: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/crater-lip-90deg.toml");
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fvpm-reliability-{}-{name}", std::process::id()));
@@ -216,19 +216,25 @@ fn resume_with_a_checkpoint_of_another_case_exits_2() {
 // ------------------------------------------------------------------------------ failing run
 
 #[test]
-fn an_erodent_gaining_energy_stops_the_run_as_a_numerical_instability() {
-    // Without the energy check this case went on with the sphere thrown back at ~5× its speed
-    // (restitution 23) and hundreds of particles removed in one impact.
-    let dir = scratch("unstable");
+fn a_sphere_aimed_beside_a_crater_lip_starts_clear_of_it_and_loses_energy() {
+    // Before the sphere was placed clear of raised material, impact 5 of this case started 7 µm
+    // inside a crater lip: F_max 10 kN in the first step, restitution 23, energy × 32.
+    let dir = scratch("crater-lip");
     let out = dir.join("out");
-    let (code, stderr) = fvpm(&["run", UNSTABLE, "--out", &s(&out), "-q", "--threads", "2"]);
-    assert_no_panic("unstable", &stderr);
-    assert_eq!(code, Some(1), "unstable: exit code {code:?}, expected 1; stderr: {stderr}");
-    let summary = read_summary(&out).unwrap_or_else(|e| panic!("summary.json after failure: {e}"));
-    assert_eq!(summary.status, RunStatus::Failed);
-    let reason = summary.failure_reason.clone().unwrap_or_default();
-    assert!(reason.contains("numerical instability") && reason.contains("numerics.cfl"), "{reason:?}");
-    assert!(summary.impacts.iter().all(|r| r.restitution < 1.0), "an impact with e >= 1 was recorded");
+    let (code, stderr) = fvpm(&["run", CRATER_LIP, "--out", &s(&out), "-q", "--threads", "2"]);
+    assert_no_panic("crater-lip", &stderr);
+    assert_eq!(code, Some(0), "crater-lip: exit code {code:?}; stderr: {stderr}");
+    let summary = read_summary(&out).unwrap_or_else(|e| panic!("summary.json: {e}"));
+    assert_eq!(summary.status, RunStatus::Completed);
+    assert_eq!(summary.impacts.len(), 5);
+    for r in &summary.impacts {
+        let v_in: f64 = r.v_in_m_per_s.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let v_out: f64 = r.v_out_m_per_s.iter().map(|v| v * v).sum::<f64>().sqrt();
+        // 55 m/s on Ti-6Al-4V: peak force ≈ 2–3 N (measured), the sphere leaves slower.
+        assert!(r.max_normal_force_n < 10.0, "impact {}: F_max {} N", r.index + 1, r.max_normal_force_n);
+        assert!(r.restitution > 0.0 && r.restitution < 1.0, "impact {}: e = {}", r.index + 1, r.restitution);
+        assert!(v_out < v_in, "impact {}: |v_out| {v_out} ≥ |v_in| {v_in}", r.index + 1);
+    }
 }
 
 #[test]

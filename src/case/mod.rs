@@ -372,7 +372,8 @@ pub struct Steady {
     pub min_eroded_particles: u32,
     /// Stop the run once the rate is steady and its confidence interval is settled [false].
     pub early_stop: bool,
-    /// Confidence level of the reported interval, in (0, 1) [0.95].
+    /// Confidence level of the reported interval (`erosion_rate_ci95_mg_per_g` keeps its name)
+    /// and of the rate's significance test, in (0, 1) [0.95].
     pub confidence: f64,
 }
 

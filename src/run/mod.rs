@@ -1,8 +1,9 @@
 //! The impact loop: spheres hit the target one after another until the requested number of
 //! impacts (or an early stop once erosion is steady).
 //!
-//! Each impact: place the sphere (seeded impact point), step until contact is over and the
-//! sphere moves away (or `numerics.max_impact_time`), then a damped relaxation phase of
+//! Each impact: place the sphere on its flight line clear of all material (seeded impact
+//! point), step until contact is over and the sphere moves away on a path that meets no more
+//! material (or `numerics.max_impact_time`), then a damped relaxation phase of
 //! `numerics.relaxation_time` removes residual vibration while keeping residual stress,
 //! plastic strain and damage. After every impact `summary.json` and `impacts.csv` are
 //! rewritten and `checkpoint.h5` is written atomically; a SIGINT/SIGTERM stops at the next
@@ -83,11 +84,6 @@ pub struct RunState {
 }
 
 const STATE_FORMAT: &str = "fvpm-run-state-1";
-
-/// Relative kinetic-energy gain of the erodent above which a run stops as unstable (–).
-/// Physical gains are impossible for a rigid sphere on a target at rest; 5 % leaves room for the
-/// residual vibration a relaxation phase may leave.
-pub const ENERGY_GAIN_TOLERANCE: f64 = 0.05;
 
 /// Output folder files.
 pub struct OutputFiles {
@@ -238,28 +234,11 @@ impl Simulation {
         Ok(RunOutcome::Completed)
     }
 
-    /// A rigid erodent hitting a target at rest can only lose energy: a sphere whose kinetic
-    /// energy (translation and spin) exceeds its incoming energy plus the work gravity can have
-    /// done by more than [`ENERGY_GAIN_TOLERANCE`] shows a numerical instability (an explicit step
-    /// too long for some particle). The run stops with the reason instead of going on with a
-    /// sphere thrown back at many times its speed.
+    /// [`impacts::energy_gain`] of the current impact, if the sphere is in flight.
     fn energy_gain(&self) -> Option<String> {
         let w = &self.state.world;
         let (Some(sp), Some(cur)) = (w.sphere.as_ref(), self.state.current.as_ref()) else { return None };
-        let e_in = 0.5 * sp.mass * cur.recorder.v_in.norm_squared();
-        let g = self.solver.params.gravity.norm();
-        let fall = (cur.recorder.surface_z - (sp.position.z - sp.radius)).abs() + sp.radius;
-        let e = 0.5 * sp.mass * sp.velocity.norm_squared() + 0.5 * sp.inertia() * sp.angular_velocity.norm_squared();
-        let allowed = (e_in + sp.mass * g * fall) * (1.0 + ENERGY_GAIN_TOLERANCE);
-        (e > allowed).then(|| {
-            format!(
-                "numerical instability: the erodent's kinetic energy rose to {:.3}× its incoming value in impact {} \
-                 (t = {:e} s); reduce numerics.cfl",
-                e / e_in,
-                cur.index + 1,
-                w.time
-            )
-        })
+        impacts::energy_gain(sp, &cur.recorder, self.solver.params.gravity.norm(), cur.index, w.time)
     }
 
     fn steady_stop(&self) -> bool {
@@ -277,11 +256,12 @@ impl Simulation {
         let params = steady::SteadyParams {
             min_points: self.case.steady.min_impacts as usize,
             min_eroded: f64::from(self.case.steady.min_eroded_particles) * particle,
+            confidence: self.case.steady.confidence,
         };
         steady::detect_steady(&x, &y, &params)
     }
 
-    /// Places sphere `k` just above the surface on its incoming trajectory.
+    /// Places sphere `k` on its incoming trajectory, one start gap before its first contact.
     fn begin_impact(&mut self, k: usize) {
         let e = &self.case.erodent;
         let w = &mut self.state.world;
@@ -292,7 +272,9 @@ impl Simulation {
         let surface = impacts::surface_height(&w.particles, &point, r);
         let mut sphere = RigidSphere::new(Vec3::zeros(), e.diameter, e.density);
         let touch = Vec3::new(point.x, point.y, surface + r);
-        sphere.position = touch - dir * (e.start_gap / alpha.sin());
+        // Start clear of everything on the way in (crater lips can stand above `surface`).
+        let clear = impacts::clear_distance(&w.particles, &touch, &dir, r);
+        sphere.position = touch - dir * (clear + e.start_gap / alpha.sin());
         sphere.velocity = dir * e.velocity;
         let recorder = ImpactRecorder::new(sphere.velocity, surface);
         w.sphere = Some(sphere);
@@ -335,7 +317,9 @@ impl Simulation {
                 } else {
                     cur.free_steps = 0;
                 }
-                let left = cur.free_steps >= impacts::FREE_STEPS_TO_LEAVE && sp.velocity.z > 0.0;
+                let left = cur.free_steps >= impacts::FREE_STEPS_TO_LEAVE
+                    && sp.velocity.z > 0.0
+                    && impacts::path_is_clear(&w.particles, &sp.position, &sp.velocity, sp.radius);
                 let timed_out = w.time - cur.t_start > numerics.max_impact_time;
                 if left || timed_out {
                     cur.v_out = sp.velocity;

@@ -8,6 +8,13 @@
 //!
 //! # Method
 //!
+//! The noise of a cumulative erosion curve is not scatter about a line: every impact removes a
+//! random number of whole particles, so the *increments* `Δyₖ = yₖ − yₖ₋₁` are the independent
+//! samples and `y` is a random walk with drift. A least-squares fit to the cumulative points
+//! treats their (strongly correlated) deviations as independent and reports intervals that are
+//! several times too narrow. The rate, its interval and the linearity test are therefore
+//! computed from the increments; only the breakpoint search uses the cumulative points.
+//!
 //! 1. **Breakpoint.** A piecewise-linear model with one breakpoint: an incubation line on
 //!    points `0..b` and a steady line on `b..n`, the two fitted independently by ordinary least
 //!    squares (a two-segment fit, not forced continuous). For every candidate
@@ -15,34 +22,38 @@
 //!    `SSE(b) = SSE_inc(0..b) + SSE_steady(b..n)` is computed (a segment of ≤ 2 points fits
 //!    exactly); `b̂` is the smallest `b` whose `SSE(b)` is within round-off of the minimum.
 //!    **Onset refinement:** a two-line fit places the break of a smooth (convex) transition too
-//!    early, inside the bend. So if the curvature test of step 3 fails on `b̂..n`, the start is
+//!    early, inside the bend. So if the trend test of step 3 fails on `b̂..n`, the start is
 //!    moved later one impact at a time, by at most a quarter of the points after `b̂` (and
 //!    never leaving fewer than `m_min`), and the first start that passes is used. A curve that
 //!    keeps bending over the remaining three quarters stays not steady.
-//! 2. **Rate and interval.** On the `m = n − b̂` points after the breakpoint, OLS gives the
-//!    slope `Ê = S_xy / S_xx`, residual variance `s² = SSE/(m − 2)`, standard error
-//!    `se = √(s²/S_xx)`, and the 95 % half-width `ci95 = t(0.975, m − 2) · se`, with the Student
-//!    t quantile from [`student_t_quantile`]. The interval is conditional on `b̂`.
+//! 2. **Rate and interval.** On the `m = n − b̂` points after the breakpoint there are
+//!    `q = m − 1` increments `(Δxₖ, Δyₖ)`. The rate is the ratio estimator
+//!    `Ê = ΣΔyₖ / ΣΔxₖ` (eroded over erodent mass across the steady part, as a mass-loss
+//!    measurement reports it). With the variance of an increment proportional to its erodent
+//!    mass, `Var Δyₖ = σ² Δxₖ`, the scatter `σ̂² = Σ (Δyₖ − Ê Δxₖ)² / Δxₖ / (q − 1)` gives
+//!    `se = √(σ̂² / ΣΔxₖ)` and the half-width `ci95 = t(½ + ½γ, q − 1) · se` at the confidence
+//!    level γ ([`SteadyParams::confidence`], 0.95 by default), with the
+//!    Student t quantile from [`student_t_quantile`]. The interval is conditional on `b̂`, and
+//!    it assumes independent impacts (a large removal event can follow a damaged impact; the
+//!    t interval is approximate for such heavy-tailed increments).
 //! 3. **Steady verdict.** `steady = true` only when all hold:
 //!    * `m ≥ min_points` (and `m ≥ 4`),
 //!    * at least `min_eroded` kg eroded over the steady part, `y_{n−1} − y_b̂ ≥ min_eroded`
 //!      (erosion is counted in whole particles: a slope over a handful of removals is noise),
 //!    * the slope is positive and significantly so: `Ê − ci95 > 0`,
-//!    * no curvature remains on the steady part: fitting `y = a + b u + c u²` (with `u` the
-//!      centred, scaled `x`) to the same points, the quadratic coefficient is not significant,
-//!      `|c / se(c)| ≤ t(0.975, m − 3)`. The residual standard deviation in this test is floored
-//!      at `1e-9 ×` the segment's `y` range so that noise-free lines (round-off residuals) are
-//!      not declared curved.
+//!    * the rate does not drift: the per-impact rates `ρₖ = Δyₖ/Δxₖ`, regressed on the
+//!      increments' mid-point erodent mass with weights `Δxₖ`, have no significant trend,
+//!      `|c / se(c)| ≤ t(0.975, q − 2)` — a trend in the increments is curvature of the
+//!      cumulative curve. The residual standard deviation in this test is floored at
+//!      `1e-9 ×` the mean `|ρ|` so that noise-free lines (round-off residuals) pass.
 //!
-//!    The curvature test is a 5 % test: a truly linear steady part is declared not steady about
-//!    one time in twenty, and a slowly bending curve observed over a short, noisy tail cannot be
-//!    told from a line — more impacts settle both.
+//!    The trend test is a 5 % test: a truly steady part is declared not steady about one time
+//!    in twenty, and a slowly bending curve observed over a short, noisy tail cannot be told
+//!    from a line — more impacts settle both.
 //!
 //! `rate`, `ci95` and `from_index` are reported whatever the verdict (the best two-segment
 //! fit), so a run can show its current estimate; with fewer than 3 usable points they are 0,
 //! 0 and `None`.
-
-use crate::math::{Mat3, Vec3};
 
 /// Settings of the steady-state detection.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,11 +66,14 @@ pub struct SteadyParams {
     /// (or on round-off-sized mass hand-overs during incubation) is no rate; the run sets this
     /// to a number of finest-particle masses. Default 0.
     pub min_eroded: f64,
+    /// Confidence level of the reported interval `ci95` (and of the significance test of the
+    /// rate), in (0, 1). Default 0.95; the trend test stays a 5 % test whatever this is.
+    pub confidence: f64,
 }
 
 impl Default for SteadyParams {
     fn default() -> Self {
-        SteadyParams { min_points: 6, min_eroded: 0.0 }
+        SteadyParams { min_points: 6, min_eroded: 0.0, confidence: 0.95 }
     }
 }
 
@@ -70,7 +84,7 @@ pub struct SteadyEstimate {
     pub steady: bool,
     /// Slope of cumulative eroded against cumulative erodent mass over the steady part (kg/kg).
     pub rate: f64,
-    /// Half-width of the 95 % confidence interval of `rate` (kg/kg).
+    /// Half-width of the confidence interval of `rate` at [`SteadyParams::confidence`] (kg/kg).
     pub ci95: f64,
     /// Index of the first point of the steady part (the impact index when the curve starts at
     /// impact 0).
@@ -84,20 +98,19 @@ pub fn kg_per_kg_to_mg_per_g(rate_kg_per_kg: f64) -> f64 {
     rate_kg_per_kg * 1000.0
 }
 
-/// Least-squares line through `(x, y)`: intercept at the mean, slope, SSE, S_xx.
-#[derive(Clone, Copy, Debug)]
-struct LineFit {
-    slope: f64,
-    sse: f64,
-    sxx: f64,
+/// Residual sum of squares of the least-squares line through `(x, y)` (0 for ≤ 2 points).
+fn line_sse(x: &[f64], y: &[f64]) -> f64 {
+    let m = x.len();
+    if m <= 2 {
+        return 0.0;
+    }
+    let (slope, xm, ym) = ols_slope(x, y);
+    x.iter().zip(y).map(|(xi, yi)| (yi - ym - slope * (xi - xm)).powi(2)).sum()
 }
 
-fn fit_line(x: &[f64], y: &[f64]) -> LineFit {
-    let m = x.len();
-    if m < 2 {
-        return LineFit { slope: 0.0, sse: 0.0, sxx: 0.0 };
-    }
-    let mf = m as f64;
+/// Least-squares slope through `(x, y)` with the means `x̄, ȳ`: `(S_xy/S_xx, x̄, ȳ)`.
+fn ols_slope(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let mf = x.len() as f64;
     let xm = x.iter().sum::<f64>() / mf;
     let ym = y.iter().sum::<f64>() / mf;
     let (mut sxx, mut sxy) = (0.0, 0.0);
@@ -105,50 +118,81 @@ fn fit_line(x: &[f64], y: &[f64]) -> LineFit {
         sxx += (xi - xm) * (xi - xm);
         sxy += (xi - xm) * (yi - ym);
     }
-    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-    let sse = if m <= 2 { 0.0 } else { x.iter().zip(y).map(|(xi, yi)| (yi - ym - slope * (xi - xm)).powi(2)).sum() };
-    LineFit { slope, sse, sxx }
+    (if sxx > 0.0 { sxy / sxx } else { 0.0 }, xm, ym)
 }
 
-/// t statistic of the quadratic coefficient of `y = a + b u + c u²` on the points, with the
-/// residual standard deviation floored at `1e-9 ×` the `y` range. `None` if degenerate.
-fn curvature_t(x: &[f64], y: &[f64]) -> Option<f64> {
-    let m = x.len();
-    if m < 4 {
+/// Ratio estimate of the slope from the increments of `(x, y)` and the half-width of its
+/// interval at `confidence` (module docs, step 2): `(Ê, ci)`; `(0, 0)` with fewer than 2
+/// increments or no erodent.
+fn increment_rate(x: &[f64], y: &[f64], confidence: f64) -> (f64, f64) {
+    let q = x.len().saturating_sub(1);
+    let sum_dx = x.last().zip(x.first()).map(|(l, f)| l - f).unwrap_or(0.0);
+    if q < 1 || sum_dx <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let rate = (y[q] - y[0]) / sum_dx;
+    if q < 2 {
+        return (rate, 0.0);
+    }
+    let mut chi = 0.0;
+    for k in 1..=q {
+        let dx = x[k] - x[k - 1];
+        if dx > 0.0 {
+            let r = (y[k] - y[k - 1]) - rate * dx;
+            chi += r * r / dx;
+        }
+    }
+    let sigma2 = chi / (q - 1) as f64;
+    (rate, student_t_quantile(0.5 + 0.5 * confidence, (q - 1) as f64) * (sigma2 / sum_dx).sqrt())
+}
+
+/// t statistic of the trend `c` of the per-impact rates `ρₖ = Δyₖ/Δxₖ` regressed on the
+/// increments' mid-points with weights `Δxₖ` (module docs, step 3), the residual standard
+/// deviation floored at `1e-9 ×` the mean `|ρ|`. `None` if degenerate.
+fn trend_t(x: &[f64], y: &[f64]) -> Option<f64> {
+    let q = x.len().saturating_sub(1);
+    if q < 3 {
         return None;
     }
-    let xm = x.iter().sum::<f64>() / m as f64;
-    let (xmin, xmax) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
-    let half = 0.5 * (xmax - xmin);
-    if half <= 0.0 {
+    let (mut sw, mut swt, mut swr) = (0.0, 0.0, 0.0);
+    for k in 1..=q {
+        let w = x[k] - x[k - 1];
+        if w <= 0.0 {
+            return None;
+        }
+        sw += w;
+        swt += w * 0.5 * (x[k] + x[k - 1]);
+        swr += y[k] - y[k - 1];
+    }
+    let (tm, rm) = (swt / sw, swr / sw);
+    let (mut stt, mut str_) = (0.0, 0.0);
+    for k in 1..=q {
+        let w = x[k] - x[k - 1];
+        let t = 0.5 * (x[k] + x[k - 1]) - tm;
+        stt += w * t * t;
+        str_ += w * t * ((y[k] - y[k - 1]) / w - rm);
+    }
+    if stt <= 0.0 {
         return None;
     }
-    let mut ata = Mat3::zeros();
-    let mut aty = Vec3::zeros();
-    for (xi, yi) in x.iter().zip(y) {
-        let u = (xi - xm) / half;
-        let r = Vec3::new(1.0, u, u * u);
-        ata += r * r.transpose();
-        aty += r * *yi;
+    let c = str_ / stt;
+    let mut chi = 0.0;
+    let mut mean_abs = 0.0;
+    for k in 1..=q {
+        let w = x[k] - x[k - 1];
+        let t = 0.5 * (x[k] + x[k - 1]) - tm;
+        let rho = (y[k] - y[k - 1]) / w;
+        chi += w * (rho - rm - c * t).powi(2);
+        mean_abs += w * rho.abs();
     }
-    let inv = ata.try_inverse()?;
-    let coef = inv * aty;
-    let sse: f64 = x
-        .iter()
-        .zip(y)
-        .map(|(xi, yi)| {
-            let u = (xi - xm) / half;
-            (yi - coef[0] - coef[1] * u - coef[2] * u * u).powi(2)
-        })
-        .sum();
-    let (ymin, ymax) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
-    let floor = 1e-9 * (ymax - ymin);
-    let s2 = (sse / (m - 3) as f64).max(floor * floor);
-    let var_c = s2 * inv[(2, 2)];
+    let floor = 1e-9 * mean_abs / sw;
+    // Weighted residual variance per unit weight, over the mean weight: the variance of one ρ.
+    let s2 = (chi / (q - 2) as f64).max(floor * floor * sw / q as f64);
+    let var_c = s2 / stt;
     if var_c.is_nan() || var_c <= 0.0 {
         return Some(0.0);
     }
-    Some(coef[2] / var_c.sqrt())
+    Some(c / var_c.sqrt())
 }
 
 /// Detects the steady part of the cumulative erosion curve and its slope (module docs).
@@ -173,18 +217,16 @@ pub fn detect_steady(
     }
     if n < m_min {
         // Not enough points for a verdict; report the plain line fit.
-        let f = fit_line(x, y);
-        let ci = slope_ci95(&f, n);
-        return SteadyEstimate { steady: false, rate: f.slope, ci95: ci, from_index: Some(0), n_points_used: n };
+        let (rate, ci95) = increment_rate(x, y, params.confidence);
+        return SteadyEstimate { steady: false, rate, ci95, from_index: Some(0), n_points_used: n };
     }
-    let sse: Vec<f64> =
-        (0..=n - m_min).map(|b| fit_line(&x[..b], &y[..b]).sse + fit_line(&x[b..], &y[b..]).sse).collect();
+    let sse: Vec<f64> = (0..=n - m_min).map(|b| line_sse(&x[..b], &y[..b]) + line_sse(&x[b..], &y[b..])).collect();
     let sse_min = sse.iter().copied().fold(f64::INFINITY, f64::min);
     let ym = y.iter().sum::<f64>() / n as f64;
     let sst: f64 = y.iter().map(|v| (v - ym).powi(2)).sum();
     let tol = 1e-12 * sst + 4.0 * f64::EPSILON * sse_min;
     let b_fit = sse.iter().position(|s| *s <= sse_min + tol).unwrap_or(0);
-    let straight_from = |b: usize| match curvature_t(&x[b..], &y[b..]) {
+    let straight_from = |b: usize| match trend_t(&x[b..], &y[b..]) {
         Some(t) => t.abs() <= student_t_quantile(0.975, (n - b - 3) as f64),
         None => false,
     };
@@ -193,25 +235,16 @@ pub fn detect_steady(
     let b = (b_fit..=b_last).find(|b| straight_from(*b)).unwrap_or(b_fit);
     let straight = straight_from(b);
     let m = n - b;
-    let f = fit_line(&x[b..], &y[b..]);
-    let ci95 = slope_ci95(&f, m);
-    let significant = f.slope > 0.0 && f.slope - ci95 > 0.0 && f.sxx > 0.0;
+    let (rate, ci95) = increment_rate(&x[b..], &y[b..], params.confidence);
+    let significant = rate > 0.0 && rate - ci95 > 0.0;
     let enough = y[n - 1] - y[b] >= params.min_eroded;
     SteadyEstimate {
         steady: m >= m_min && significant && straight && enough,
-        rate: f.slope,
+        rate,
         ci95,
         from_index: Some(b),
         n_points_used: m,
     }
-}
-
-fn slope_ci95(f: &LineFit, m: usize) -> f64 {
-    if m < 3 || f.sxx <= 0.0 {
-        return 0.0;
-    }
-    let s2 = f.sse / (m - 2) as f64;
-    student_t_quantile(0.975, (m - 2) as f64) * (s2 / f.sxx).sqrt()
 }
 
 /// ln Γ(z) for z > 0 (Lanczos, g = 7, 9 terms; relative error ≈ 1e-15).
@@ -396,24 +429,24 @@ mod tests {
         }
     }
 
-    /// `n` impacts of `dm` erodent each; zero loss for `k` impacts, then `slope` kg/kg plus noise.
+    /// `n` impacts of `dm` erodent each; zero loss for `k` impacts, then `slope` kg/kg with
+    /// independent per-impact scatter of standard deviation `sigma` (kg) — a random walk with
+    /// drift, as whole-particle removal produces.
     fn kinked_curve(n: usize, k: usize, slope: f64, sigma: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let dm = 4.2e-6;
         let x: Vec<f64> = (1..=n).map(|i| i as f64 * dm).collect();
-        let xk = x[k - 1];
-        let y = x
-            .iter()
-            .enumerate()
-            .map(|(i, xi)| if i < k { 0.0 } else { slope * (xi - xk) + sigma * gauss(&mut rng) })
-            .collect();
+        let mut y = vec![0.0; n];
+        for i in k..n {
+            y[i] = y[i - 1] + (slope * dm + sigma * gauss(&mut rng)).max(0.0);
+        }
         (x, y)
     }
 
     #[test]
     fn slope_and_onset_of_a_kinked_curve_are_recovered_with_coverage() {
         let (n, k, slope) = (40usize, 12usize, 2.0e-3);
-        let sigma = 0.02 * slope * 4.2e-6 * 10.0; // 2 % of the eroded mass of ten impacts
+        let sigma = 0.3 * slope * 4.2e-6; // 30 % scatter of each impact's loss
         let seeds = 50;
         let (mut covered, mut steady, mut onset_ok) = (0, 0, 0);
         for seed in 0..seeds {
@@ -428,36 +461,81 @@ mod tests {
             if e.from_index.is_some_and(|b| b.abs_diff(k) <= 2) {
                 onset_ok += 1;
             }
-            assert!(e.ci95 > 0.0 && e.ci95 < 0.1 * slope, "seed {seed}: ci95 {:.3e}", e.ci95);
+            // se = 0.3 slope/√27 → ci95 ≈ 0.12 slope.
+            assert!(e.ci95 > 0.05 * slope && e.ci95 < 0.2 * slope, "seed {seed}: ci95 {:.3e}", e.ci95);
         }
         assert!(covered >= 45, "95 % intervals cover the true slope in {covered}/{seeds} seeds, expected ≥ 45");
-        assert!(steady >= 42, "steady in {steady}/{seeds} seeds, expected ≥ 42 (5 % curvature test)");
+        assert!(steady >= 42, "steady in {steady}/{seeds} seeds, expected ≥ 42 (5 % trend test)");
         assert!(onset_ok >= 45, "onset within ±2 of impact {k} in {onset_ok}/{seeds} seeds");
     }
 
     #[test]
+    fn the_interval_of_a_random_walk_is_wider_than_a_least_squares_fit_claims() {
+        // The reason for the increment-based interval: on cumulative random-walk data the OLS
+        // interval covers the true slope far less often than 95 %.
+        let (n, k, slope) = (40usize, 10usize, 2.0e-3);
+        let sigma = 1.0 * slope * 4.2e-6;
+        let (mut ours, mut ols) = (0, 0);
+        for seed in 0..200 {
+            let (x, y) = kinked_curve(n, k, slope, sigma, 1000 + seed);
+            let e = detect_steady(&x, &y, &SteadyParams::default());
+            let b = e.from_index.unwrap();
+            let (xs, ys) = (&x[b..], &y[b..]);
+            let m = n - b;
+            let (slope_ols, xm, _) = ols_slope(xs, ys);
+            let sxx: f64 = xs.iter().map(|v| (v - xm).powi(2)).sum();
+            let ci_ols = student_t_quantile(0.975, (m - 2) as f64) * (line_sse(xs, ys) / (m - 2) as f64 / sxx).sqrt();
+            // The clamp at zero loss biases the mean increment up; compare with its true mean.
+            let truth = mean_clamped_increment(slope * 4.2e-6, sigma) / 4.2e-6;
+            ours += usize::from((e.rate - truth).abs() <= e.ci95);
+            ols += usize::from((slope_ols - truth).abs() <= ci_ols);
+        }
+        assert!(ours >= 180, "increment interval covers in {ours}/200, expected ≈ 190");
+        assert!(ols < 160, "the OLS interval covered in {ols}/200 — then the correction is not needed");
+    }
+
+    #[test]
+    fn a_higher_confidence_level_widens_the_interval_by_the_t_quantile_ratio() {
+        let (x, y) = kinked_curve(40, 12, 2.0e-3, 0.3 * 2.0e-3 * 4.2e-6, 7);
+        let e95 = detect_steady(&x, &y, &SteadyParams::default());
+        let e99 = detect_steady(&x, &y, &SteadyParams { confidence: 0.99, ..Default::default() });
+        assert_eq!((e95.from_index, e95.rate.to_bits()), (e99.from_index, e99.rate.to_bits()));
+        let q = (e95.n_points_used - 1) as f64;
+        let want = student_t_quantile(0.995, q - 1.0) / student_t_quantile(0.975, q - 1.0);
+        assert!((e99.ci95 / e95.ci95 - want).abs() < 1e-12, "{} vs {want}", e99.ci95 / e95.ci95);
+    }
+
+    /// E[max(μ + σZ, 0)] for standard normal Z: μΦ(μ/σ) + σφ(μ/σ).
+    fn mean_clamped_increment(mu: f64, sigma: f64) -> f64 {
+        let z = mu / sigma;
+        let phi = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        // Φ(z) from the t distribution with many degrees of freedom (≈ normal to 1e-6).
+        mu * student_t_cdf(z, 1e7) + sigma * phi
+    }
+
+    #[test]
     fn quadratic_incubation_then_line_is_steady_after_the_bend() {
-        // y = a x² up to x_k, then the tangent line (slope 2 a x_k), with 1 % noise.
+        // Loss per impact growing linearly up to impact k (y ∝ x²), then constant, with 10 %
+        // per-impact scatter.
         let (n, k) = (50usize, 15usize);
         let dm = 4.2e-6;
-        let xk = k as f64 * dm;
         let slope = 1.5e-3;
-        let a = slope / (2.0 * xk);
         let mut hits = 0;
         for seed in 0..20 {
             let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
-            let sigma = 0.01 * slope * dm * 10.0;
             let x: Vec<f64> = (1..=n).map(|i| i as f64 * dm).collect();
-            let y: Vec<f64> = x
-                .iter()
-                .map(|xi| {
-                    let base = if *xi <= xk { a * xi * xi } else { a * xk * xk + slope * (xi - xk) };
-                    base + sigma * gauss(&mut rng)
-                })
-                .collect();
+            let mut y = vec![0.0; n];
+            for i in 1..n {
+                let mean = slope * dm * (i as f64 / k as f64).min(1.0);
+                y[i] = y[i - 1] + mean * (1.0 + 0.1 * gauss(&mut rng));
+            }
             let e = detect_steady(&x, &y, &SteadyParams::default());
             let b = e.from_index.unwrap();
-            assert!(b + 5 >= k && b <= k + 3, "seed {seed}: onset {b}, bend at impact {k}");
+            // The two-line fit breaks inside the bend, and a 5 % trend test over ~40 noisy
+            // increments does not see the last third of the ramp: measured onsets 9–12 (loss
+            // per impact there ≥ 60 % of the steady value), rates 1–6 % low. Asserted: the
+            // onset lies in the upper half of the ramp and not beyond the bend's end + 5.
+            assert!(b >= k / 2 && b <= k + 5, "seed {seed}: onset {b}, bend at impact {k}");
             if e.steady && (e.rate - slope).abs() <= e.ci95 {
                 hits += 1;
             }
@@ -540,13 +618,27 @@ mod tests {
             }
         }
         let particle = 4430.0 * 5.3e-6f64.powi(3);
-        let loose = detect_steady(&x, &y, &SteadyParams { min_points: 6, min_eroded: 0.0 });
-        let strict = detect_steady(&x, &y, &SteadyParams { min_points: 6, min_eroded: 10.0 * particle });
+        let strict =
+            detect_steady(&x, &y, &SteadyParams { min_points: 6, min_eroded: 10.0 * particle, ..Default::default() });
+        assert!(!strict.steady, "{strict:?}");
+        // One event among zeros is not significant with the increment interval either.
+        let loose = detect_steady(&x, &y, &SteadyParams { min_points: 6, min_eroded: 0.0, ..Default::default() });
+        assert!(!loose.steady, "{loose:?}");
+        // Round-off-sized hand-overs at every impact are a perfect line: only the mass rule
+        // stops them.
+        let creep: Vec<f64> = (0..29).map(|k| k as f64 * 1e-16).collect();
+        let loose = detect_steady(&x, &creep, &SteadyParams { min_points: 6, min_eroded: 0.0, ..Default::default() });
+        let strict = detect_steady(
+            &x,
+            &creep,
+            &SteadyParams { min_points: 6, min_eroded: 10.0 * particle, ..Default::default() },
+        );
         assert!(!strict.steady, "{strict:?}");
         // The same rule does not hide real erosion: 2 particles per impact from impact 10 on.
         let y2: Vec<f64> = (0..29).map(|k| if k < 10 { 0.0 } else { (k - 9) as f64 * 2.0 * particle }).collect();
-        let real = detect_steady(&x, &y2, &SteadyParams { min_points: 6, min_eroded: 10.0 * particle });
+        let real =
+            detect_steady(&x, &y2, &SteadyParams { min_points: 6, min_eroded: 10.0 * particle, ..Default::default() });
         assert!(real.steady, "{real:?}");
-        assert!(loose.steady, "without the mass rule the curve passes every other check: {loose:?}");
+        assert!(loose.steady, "without the mass rule the creeping curve passes every other check: {loose:?}");
     }
 }
