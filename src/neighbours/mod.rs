@@ -96,6 +96,8 @@ pub struct NeighbourSearch {
     force_rebuild: bool,
     /// Number of candidate rebuilds so far.
     pub rebuilds: u64,
+    /// Incremented whenever the exact list is rewritten (see [`NeighbourSearch::exact_generation`]).
+    generation: u64,
 }
 
 impl NeighbourSearch {
@@ -127,8 +129,19 @@ impl NeighbourSearch {
         } else {
             RebuildKind::Filtered
         };
-        filter_exact(&self.candidates, positions, radii, &mut self.counts, &mut self.exact);
+        // Between rebuilds the exact set rarely changes from one step to the next: one read-only
+        // pass finds out, and the list (with its mirror) is rewritten only when it did.
+        if kind == RebuildKind::Rebuilt || exact_changed(&self.candidates, positions, radii, &self.exact) {
+            filter_exact(&self.candidates, positions, radii, &mut self.counts, &mut self.exact);
+            self.generation += 1;
+        }
         kind
+    }
+
+    /// Changes whenever the exact list of [`NeighbourSearch::exact`] is rewritten, so a user can
+    /// tell an unchanged list by one comparison instead of comparing the arrays.
+    pub fn exact_generation(&self) -> u64 {
+        self.generation
     }
 
     /// Exact neighbour lists (`|x_i − x_j| < h_i + h_j`) of the last update.
@@ -145,6 +158,29 @@ impl NeighbourSearch {
 /// Largest |x − x_ref| over all particles (exact max, order-independent).
 pub fn max_displacement(reference: &[Vec3], positions: &[Vec3]) -> f64 {
     reference.par_iter().zip(positions.par_iter()).map(|(a, b)| (a - b).norm()).reduce(|| 0.0, f64::max)
+}
+
+/// Whether filtering `cand` at `x` would give another list than `current`: per row, the kept
+/// candidates (in order) must be exactly the row of `current`.
+pub fn exact_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr) -> bool {
+    let n = cand.n();
+    if current.n() != n || current.mirror.len() != current.index.len() {
+        return true;
+    }
+    (0..n).into_par_iter().with_min_len(256).any(|i| {
+        let row = current.range(i);
+        let mut w = row.start;
+        for s in cand.range(i) {
+            let j = cand.index[s] as usize;
+            if (x[i] - x[j]).norm() < h[i] + h[j] {
+                if w >= row.end || current.index[w] as usize != j {
+                    return true;
+                }
+                w += 1;
+            }
+        }
+        w != row.end
+    })
 }
 
 /// Keeps the candidate entries with `|x_i − x_j| < h_i + h_j` (symmetric test, so the result is

@@ -290,6 +290,8 @@ struct Amortisation {
     /// Relative position xₖ − xⱼ per slot at sphere j's last evaluation.
     rel_ref: Vec<Vec3>,
     prev: crate::neighbours::NeighbourCsr,
+    /// [`crate::neighbours::NeighbourSearch::exact_generation`] of `prev`.
+    prev_generation: u64,
     prev_gamma: Vec<Vec3>,
     prev_scalar: Vec<f64>,
     prev_rel: Vec<Vec3>,
@@ -401,13 +403,15 @@ impl Solver {
                     }
                 }
                 am.prev.clone_from(nb);
+                am.prev_generation = self.neighbours.exact_generation();
                 am.valid = true;
             }
             return kind == crate::neighbours::RebuildKind::Rebuilt;
         }
         let x = &p.position;
         am.mask.resize(n, false);
-        let same = am.prev.ptr == nb.ptr && am.prev.index == nb.index;
+        let generation = self.neighbours.exact_generation();
+        let same = am.prev_generation == generation || (am.prev.ptr == nb.ptr && am.prev.index == nb.index);
         if !same {
             // Carry the values of rows whose neighbour set is unchanged into the new slots.
             std::mem::swap(&mut am.prev_gamma, &mut self.geometry.gamma_on);
@@ -444,6 +448,7 @@ impl Solver {
         } else {
             am.mask.iter_mut().for_each(|m| *m = false);
         }
+        am.prev_generation = generation;
         {
             let rel = &am.rel_ref;
             let spacing = &p.spacing;
