@@ -67,20 +67,27 @@ fn limited(raw: f64, rec: f64) -> f64 {
 }
 
 /// Pass A: pair force and dissipated power for every slot whose neighbour index is larger.
+/// `s_corr` is scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair).
 pub fn pair_forces_into(
     inp: &FluxInput<'_>,
     geom: &Geometry,
     nb: &NeighbourCsr,
+    s_corr: &mut Vec<Mat3>,
     pair_force: &mut Vec<Vec3>,
     pair_power: &mut Vec<f64>,
 ) {
     let n = inp.x.len();
+    s_corr.resize(n, Mat3::zeros());
+    s_corr.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, m)| {
+        *m = inp.s[i].to_matrix() * inp.minv[i].transpose();
+    });
+    let s_corr = &*s_corr;
     pair_force.resize(nb.index.len(), Vec3::zeros());
     pair_power.resize(nb.index.len(), 0.0);
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
     (0..n).into_par_iter().with_min_len(64).for_each(|i| {
-        let si = inp.s[i].to_matrix() * inp.minv[i].transpose();
+        let si = s_corr[i];
         for s in nb.range(i) {
             let j = nb.index[s] as usize;
             if j < i {
@@ -90,7 +97,7 @@ pub fn pair_forces_into(
             let g_ji = geom.gamma_on[s];
             let b = g_ij - g_ji;
             let bn = b.norm();
-            let sj = inp.s[j].to_matrix() * inp.minv[j].transpose();
+            let sj = s_corr[j];
             let mut f = (si + sj) * b * 0.5 - (g_ij * inp.p[i] - g_ji * inp.p[j]);
             let mut power = 0.0;
             if bn > 0.0 {

@@ -244,6 +244,7 @@ pub struct StageTimes {
 pub struct Workspace {
     grad: Vec<Mat3>,
     minv: Vec<Mat3>,
+    s_corr: Vec<Mat3>,
     force: Vec<Vec3>,
     pair_force: Vec<Vec3>,
     pair_power: Vec<f64>,
@@ -636,7 +637,14 @@ impl Solver {
                 c_shear: self.c_shear,
                 reconstruct: self.params.reconstruct,
             };
-            fluxes::pair_forces_into(&inp, &self.geometry, nb, &mut self.ws.pair_force, &mut self.ws.pair_power);
+            fluxes::pair_forces_into(
+                &inp,
+                &self.geometry,
+                nb,
+                &mut self.ws.s_corr,
+                &mut self.ws.pair_force,
+                &mut self.ws.pair_power,
+            );
             self.ws.force.resize(n, Vec3::zeros());
             fluxes::gather_forces_into(nb, &self.ws.pair_force, &mut self.ws.force);
         }
