@@ -38,6 +38,10 @@
 //!    t interval is approximate for such heavy-tailed increments).
 //! 3. **Steady verdict.** `steady = true` only when all hold:
 //!    * `m ≥ min_points` (and `m ≥ 4`),
+//!    * the breakpoint is not pinned at its latest allowed position `b̂ = n − m_min` (when
+//!      `n > m_min`): a curve that keeps bending upwards (erosion still accelerating) makes
+//!      the two-segment fit prefer the shortest steady part it may take, impact after impact,
+//!      while a trend test on that short tail can still miss the bend,
 //!    * at least `min_eroded` kg eroded over the steady part, `y_{n−1} − y_b̂ ≥ min_eroded`
 //!      (erosion is counted in whole particles: a slope over a handful of removals is noise),
 //!    * the slope is positive and significantly so: `Ê − ci95 > 0`,
@@ -238,8 +242,9 @@ pub fn detect_steady(
     let (rate, ci95) = increment_rate(&x[b..], &y[b..], params.confidence);
     let significant = rate > 0.0 && rate - ci95 > 0.0;
     let enough = y[n - 1] - y[b] >= params.min_eroded;
+    let pinned = n > m_min && b_fit == n - m_min;
     SteadyEstimate {
-        steady: m >= m_min && significant && straight && enough,
+        steady: m >= m_min && significant && straight && enough && !pinned,
         rate,
         ci95,
         from_index: Some(b),
@@ -564,6 +569,35 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn an_accelerating_curve_whose_fit_takes_the_shortest_tail_is_not_yet_steady() {
+        // The validation run's curve after 59 impacts (eroded mass per impact in finest-particle
+        // masses, 4428 kg/m³ · (5.3 µm)³, rounded to 0.001): the best two-segment fit puts
+        // the break at the latest position allowed (59 − 20), impact after impact, because the
+        // loss per impact is still growing. A trend test over 20 heavy-tailed increments does
+        // not see it, and the rate passes its significance test by 2 %.
+        let particle = 4428.0 * 5.3e-6f64.powi(3);
+        let per_impact: [f64; 59] = [
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, -0.005, 0.0, 0.0, 0.001, 0.0, 0.0, 0.0, 0.001, 0.213, 0.855, 0.347, 0.078, 0.0, 0.0, 1.119, 0.0,
+            0.0, 0.0, -0.015, 1.906, 0.0, 0.0, 0.0, 7.522, 0.001, 0.017, 0.01, 0.14, 0.543, 0.021, 0.063, 5.591, 0.001,
+            0.0, 8.083, 0.739,
+        ];
+        let x: Vec<f64> = (1..=59).map(|k| k as f64 * 1.623e-9).collect();
+        let y: Vec<f64> = per_impact
+            .iter()
+            .scan(0.0, |acc, d| {
+                *acc += d * particle;
+                Some(*acc)
+            })
+            .collect();
+        let params = SteadyParams { min_points: 20, min_eroded: 10.0 * particle, ..Default::default() };
+        let e = detect_steady(&x, &y, &params);
+        assert_eq!(e.from_index, Some(39), "{e:?}");
+        assert!(e.rate - e.ci95 > 0.0, "the rate alone would pass: {e:?}");
+        assert!(!e.steady, "a break pinned at the latest allowed impact is no steady state: {e:?}");
     }
 
     #[test]
