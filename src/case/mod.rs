@@ -284,8 +284,9 @@ pub struct Erodent {
     /// Impact points are uniform in a disc of this diameter around the origin on the surface,
     /// m, ≥ 0 [4.0e-5].
     pub spot_diameter: f64,
-    /// Initial clearance between the sphere and the surface at the start of each impact, m, ≥ 0
-    /// [1.0e-6].
+    /// Initial clearance at the start of each impact: the sphere starts this height above the
+    /// point of its flight line where it would first touch any material (crater lips included),
+    /// m, ≥ 0 [1.0e-6].
     pub start_gap: f64,
 }
 
