@@ -60,17 +60,8 @@ pub fn surface_height(p: &Particles, point: &Vec3, r_sphere: f64) -> f64 {
 /// `s = d·dir + √((d·dir)² − |d|² + (R + hᵢ)²)`, `d = touch − xᵢ`, over all particles (and 0)
 /// is the last contact-free point on the way in (m).
 pub fn clear_distance(p: &Particles, touch: &Vec3, dir: &Vec3, r_sphere: f64) -> f64 {
-    let mut s_max: f64 = 0.0;
-    for i in 0..p.len() {
-        let d = touch - p.position[i];
-        let b = d.dot(dir);
-        let reach = r_sphere + p.support_radius[i];
-        let disc = b * b - d.norm_squared() + reach * reach;
-        if disc > 0.0 {
-            s_max = s_max.max(b + disc.sqrt());
-        }
-    }
-    s_max
+    let back = -dir;
+    (0..p.len()).filter_map(|i| overlap_interval(p, i, touch, &back, r_sphere)).fold(0.0, |m, (_, hi)| m.max(hi))
 }
 
 /// Whether a contact-free sphere at `centre` moving with `velocity` will meet no particle on
@@ -84,12 +75,20 @@ pub fn path_is_clear(p: &Particles, centre: &Vec3, velocity: &Vec3, r_sphere: f6
         return false;
     }
     let dir = velocity / speed;
-    (0..p.len()).all(|i| {
-        let d = centre - p.position[i];
-        let b = d.dot(&dir);
-        let reach = r_sphere + p.support_radius[i];
-        let disc = b * b - d.norm_squared() + reach * reach;
-        disc <= 0.0 || -b - disc.sqrt() < 0.0
+    (0..p.len()).all(|i| overlap_interval(p, i, centre, &dir, r_sphere).is_none_or(|(lo, _)| lo < 0.0))
+}
+
+/// The open interval `(s₋, s₊)` of `s` in which a sphere of radius `R` centred at `c + s·u`
+/// (`u` a unit vector) overlaps the contact sphere of particle `i`, radius `R + hᵢ`:
+/// `s± = −d·u ± √((d·u)² − |d|² + (R + hᵢ)²)`, `d = c − xᵢ`; `None` if the line misses it.
+fn overlap_interval(p: &Particles, i: usize, c: &Vec3, u: &Vec3, r_sphere: f64) -> Option<(f64, f64)> {
+    let d = c - p.position[i];
+    let b = d.dot(u);
+    let reach = r_sphere + p.support_radius[i];
+    let disc = b * b - d.norm_squared() + reach * reach;
+    (disc > 0.0).then(|| {
+        let q = disc.sqrt();
+        (-b - q, -b + q)
     })
 }
 
