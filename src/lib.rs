@@ -13,7 +13,10 @@
 //!   ([`geometry::interaction`]); closure `Σⱼβᵢⱼ + βᵇᵢ = 0` holds to round-off, and volumes are
 //!   exact through the scalar twin of Γ. `dVᵢ/dt = Σⱼ(Γᵢⱼ·ẋⱼ − Γⱼᵢ·ẋᵢ) + βᵇᵢ·ẋᵢ`.
 //! * **Momentum** (§3): `mᵢ u̇ᵢ = Σⱼ [½(σᵢ + σⱼ)βᵢⱼ + ½|βᵢⱼ|(Z_p Δu_n n + Z_s Δu_t)] + fᶜᵢ + mᵢg`
-//!   (central traction plus an acoustic Riemann dissipation on limited, reconstructed jumps),
+//!   (central traction plus an acoustic Riemann dissipation on limited, reconstructed jumps;
+//!   between interior particles the stresses are reconstructed linearly to the pair midpoints
+//!   with a clip, which cuts the plane-wave lag at 20 particles per wavelength from 1.8 % to
+//!   0.56 %, `numerics.stress_reconstruction`),
 //!   `σ = s − pI`, mass constant per particle (Lagrangian), `ρᵢ = mᵢ/Vᵢ`. Optional ALE shifting
 //!   ([`solver::ale`], `numerics.ale_shift`): particles move with `uᵢ + δuᵢ` where their
 //!   neighbourhood distorts, and mass, momentum and history cross the interfaces upwind at the

@@ -56,6 +56,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("numerics.ale_shift", "– (per step)"),
     ("numerics.ale_distortion", "– (fraction of Δx)"),
     ("numerics.threads", "–"),
+    ("numerics.stress_reconstruction", "– (of the pair jump)"),
     ("steady.min_impacts", "impacts"),
     ("steady.min_eroded_particles", "particles (ρ₀Δx³)"),
     ("steady.early_stop", "–"),

@@ -38,7 +38,8 @@ fn mass_and_momentum_conserved_to_round_off_in_a_free_block() {
 
 #[test]
 fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
-    // Elastic vibration: yield raised out of reach; kinetic + elastic + dissipated = const.
+    // Elastic vibration: yield raised out of reach; kinetic + elastic + the work of the flux's
+    // non-adjoint parts (Riemann dissipation, curvature correction) = const.
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e12\n");
     let c = contact_for(&mat, 1.0, 0.0);
     let mut p = block(6, 6, 6, 5.0e-6);
@@ -55,18 +56,24 @@ fn total_energy_balanced_within_one_percent_over_1000_elastic_steps() {
     for _ in 0..1000 {
         let dt = s.stable_dt(&w);
         s.step(&mut w, dt).expect("step");
-        let e = Solver::kinetic_energy(&w) + s.elastic_energy(&w) + w.energy.flux_dissipation + w.energy.plastic_work;
+        let e = Solver::kinetic_energy(&w)
+            + s.elastic_energy(&w)
+            + w.energy.flux_dissipation
+            + w.energy.flux_reconstruction
+            + w.energy.plastic_work;
         worst = worst.max((e - e0).abs() / e0);
     }
     eprintln!("VERIFY name=conservation.energy_balance measured={worst:e} expected=0 tolerance=0.01 unit=– cmp=lt test=total_energy_balanced_within_one_percent_over_1000_elastic_steps");
     eprintln!("VERIFY name=conservation.energy_dissipated measured={:e} expected=0 tolerance=0 unit=– cmp=gt test=total_energy_balanced_within_one_percent_over_1000_elastic_steps", w.energy.flux_dissipation / e0);
+    eprintln!("VERIFY name=conservation.energy_reconstruction measured={:e} expected=0 tolerance=0 unit=– cmp=info test=total_energy_balanced_within_one_percent_over_1000_elastic_steps", w.energy.flux_reconstruction / e0);
     eprintln!("VERIFY name=conservation.energy_plastic_work measured={:e} expected=0 tolerance=0 unit=J cmp=le test=total_energy_balanced_within_one_percent_over_1000_elastic_steps", w.energy.plastic_work);
     assert!(w.energy.plastic_work == 0.0, "the vibration must stay elastic");
     assert!(w.energy.flux_dissipation > 0.0, "the Riemann flux must dissipate");
     assert!(
         worst < 0.01,
-        "energy balance error {worst:.4} > 1 % (dissipated {:.3e} J of {e0:.3e} J)",
-        w.energy.flux_dissipation
+        "energy balance error {worst:.4} > 1 % (dissipated {:.3e} J, reconstruction {:.3e} J, of {e0:.3e} J)",
+        w.energy.flux_dissipation,
+        w.energy.flux_reconstruction
     );
 }
 

@@ -7,11 +7,13 @@ use fvpm::math::{SymTensor3, Vec3};
 use fvpm::solver::{Solver, SolverParams};
 
 /// A plane wave packet of wavelength `ppw`·Δx on an `nyz`×`nyz` column, its velocity held to x
-/// (uniaxial strain), with the production geometry amortisation; masses are ρ₀Vᵢ of the
-/// undisplaced lattice, particle `i` taking that of particle `mass_of(i, nx)`. Returns the
-/// world, the solver, c_L, the wavenumber k and the period λ/c_L.
+/// (uniaxial strain), with the production geometry amortisation and the curvature correction
+/// clipped at `curvature_clip` (0 = central traction); masses are ρ₀Vᵢ of the undisplaced
+/// lattice, particle `i` taking that of particle `mass_of(i, nx)`. Returns the world, the
+/// solver, c_L, the wavenumber k and the period λ/c_L.
 fn packet_setup(
     ppw: f64,
+    curvature_clip: f64,
     travel_wavelengths: f64,
     nyz: usize,
     mass_of: impl Fn(usize, usize) -> usize,
@@ -41,6 +43,7 @@ fn packet_setup(
         gravity: Vec3::zeros(),
         velocity_constraint: Vec3::new(1.0, 0.0, 0.0),
         geometry_tolerance: 0.002,
+        curvature_clip,
         ..Default::default()
     };
     let cc = contact_for(&mat, 1.0, 0.0);
@@ -56,7 +59,8 @@ fn packet_setup(
 /// Relative energy lost by a packet ([`packet_setup`]) over `travel_wavelengths` of travel,
 /// after one period of start-up, on an `nyz`×`nyz` column with free lateral surfaces.
 fn packet_energy_loss(ppw: f64, travel_wavelengths: f64, nyz: usize) -> f64 {
-    let (mut w, mut s, _, _, period) = packet_setup(ppw, travel_wavelengths, nyz, |i, _| i);
+    let clip = SolverParams::default().curvature_clip;
+    let (mut w, mut s, _, _, period) = packet_setup(ppw, clip, travel_wavelengths, nyz, |i, _| i);
     while w.time < period {
         let dt = s.stable_dt(&w);
         s.step(&mut w, dt).expect("step");
@@ -76,12 +80,12 @@ fn packet_energy_loss(ppw: f64, travel_wavelengths: f64, nyz: usize) -> f64 {
 /// lateral surfaces (whose bumpy union-of-spheres boundary gives M_xx < 1 and slower waves).
 /// The phase is the carrier's, `arg Σ uₓ e^{−ikx}` over the central line (`u ∝ sin(k(x − ct))`
 /// gives `−kct + const`). Returns (phase speed, c_L).
-fn bulk_phase_speed(ppw: f64, travel_wavelengths: f64) -> (f64, f64) {
+fn bulk_phase_speed(ppw: f64, curvature_clip: f64, travel_wavelengths: f64) -> (f64, f64) {
     let ny = 9; // 4 image layers on each side of the central line: beyond 2h = 2.1 Δx twice
                 // Every particle takes the mass, and after each step the state, of the central-line
                 // particle with the same x index (block order: i + nx (j + ny k)).
     let centre_of = move |i: usize, nx: usize| i % nx + nx * (ny / 2 + ny * (ny / 2));
-    let (mut w, mut s, c, k, period) = packet_setup(ppw, travel_wavelengths, ny, centre_of);
+    let (mut w, mut s, c, k, period) = packet_setup(ppw, curvature_clip, travel_wavelengths, ny, centre_of);
     let nx = w.particles.len() / (ny * ny);
     let centre = |i: usize| centre_of(i, nx);
     let follow = |w: &mut fvpm::solver::World| {
@@ -137,25 +141,46 @@ fn bulk_phase_speed(ppw: f64, travel_wavelengths: f64) -> (f64, f64) {
 }
 
 #[test]
-fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw() {
-    // Phase speed of the bulk lattice at 20 and 40 particles per wavelength. A collocated
-    // second-order stencil lags by ≈ θ²/6 (θ = 2π/ppw; 1.6 % at 20 ppw for nearest neighbours):
-    // the 1 % band is reached from ≈ 27 ppw on, so 40 ppw is asserted and 20 ppw reported.
-    let (v20, c) = bulk_phase_speed(20.0, 1.0);
-    let (v40, _) = bulk_phase_speed(40.0, 1.0);
-    let (e20, e40) = ((v20 - c) / c, (v40 - c) / c);
-    let order = (e20 / e40).log2();
+fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw() {
+    // Phase speed of the bulk lattice at 20 and 40 particles per wavelength, with the default
+    // curvature-corrected traction and, for comparison, the central traction alone. On a
+    // nearest-neighbour lattice the central stencil lags by ≈ θ²/6 (θ = 2π/ppw: 1.6 % at
+    // 20 ppw), the corrected one by ≈ θ²/24 (0.4 %); both converge at second order.
+    let clip = SolverParams::default().curvature_clip;
+    let (v20, c) = bulk_phase_speed(20.0, clip, 1.0);
+    let (v40, _) = bulk_phase_speed(40.0, clip, 1.0);
+    let (w20, _) = bulk_phase_speed(20.0, 0.0, 1.0);
+    let (w40, _) = bulk_phase_speed(40.0, 0.0, 1.0);
+    let rel = |v: f64| (v - c) / c;
+    let (e20, e40, f20, f40) = (rel(v20), rel(v40), rel(w20), rel(w40));
+    let (order, order_central) = ((e20 / e40).log2(), (f20 / f40).log2());
     eprintln!(
-        "bulk phase speed: 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}) vs c_L {c:.1}; order {order:.2}"
+        "bulk phase speed vs c_L {c:.1}: corrected 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}), order {order:.2}; \
+         central 20 ppw {w20:.1} ({f20:+.4}), 40 ppw {w40:.1} ({f40:+.4}), order {order_central:.2}"
     );
-    eprintln!("VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0 unit=m/s cmp=info test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw");
-    eprintln!("VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw");
-    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_40_ppw");
+    let test = "test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw";
+    eprintln!(
+        "VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt {test}"
+    );
+    eprintln!(
+        "VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt {test}"
+    );
+    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt {test}");
+    eprintln!("VERIFY name=waves.phase_speed_20ppw_central measured={w20:e} expected={c:e} tolerance=0 unit=m/s cmp=info {test}");
+    eprintln!("VERIFY name=waves.phase_speed_order_central measured={order_central:e} expected=2 tolerance=1.7 unit=– cmp=gt {test}");
     assert!(
-        e40.abs() < 0.01,
-        "phase speed at 40 ppw {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e40:+.4} (tolerance 1 %)"
+        e20.abs() < 0.01 && e40.abs() < 0.01,
+        "phase speed at 20 / 40 ppw {v20:.1} / {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e20:+.4} / {e40:+.4} (tolerance 1 %)"
     );
-    assert!(order > 1.7 && order < 2.5, "phase-speed error must converge at second order: measured {order:.2}");
+    assert!(
+        e20.abs() < 0.5 * f20.abs(),
+        "the curvature correction must at least halve the central traction's lag at 20 ppw: {e20:+.4} vs {f20:+.4}"
+    );
+    assert!(order > 1.7, "phase-speed error must converge at second order or faster: measured {order:.2}");
+    assert!(
+        order_central > 1.7 && order_central < 2.5,
+        "central traction's phase error must converge at second order: measured {order_central:.2}"
+    );
 }
 
 #[test]

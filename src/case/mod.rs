@@ -159,6 +159,8 @@ pub struct NumericsInput {
     pub ale_distortion: Option<f64>,
     /// See [`Numerics::threads`].
     pub threads: Option<usize>,
+    /// See [`Numerics::stress_reconstruction`].
+    pub stress_reconstruction: Option<f64>,
 }
 
 /// `[steady]` as written. Field meanings and defaults: [`Steady`].
@@ -341,6 +343,11 @@ pub struct Numerics {
     pub ale_distortion: f64,
     /// Worker threads of the solver's pool; 0 = all cores \[0\].
     pub threads: usize,
+    /// Limited linear reconstruction of the stresses to the pair midpoints in the central
+    /// traction (MUSCL, solver::fluxes): the curvature correction ¼(∇qᵢ − ∇qⱼ)·(xⱼ − xᵢ) is
+    /// clipped at this multiple of the pair's jump |qⱼ − qᵢ|, ≥ 0; 0 = central traction only
+    /// \[1.0\]. A plane wave at 20 particles per wavelength lags by 0.56 % with 1, by 1.8 % with 0.
+    pub stress_reconstruction: f64,
 }
 
 impl Default for Numerics {
@@ -356,6 +363,7 @@ impl Default for Numerics {
             ale_shift: 0.0,
             ale_distortion: 0.02,
             threads: 0,
+            stress_reconstruction: 1.0,
         }
     }
 }
@@ -489,6 +497,7 @@ impl Case {
                 ale_shift: n.ale_shift.unwrap_or(dn.ale_shift),
                 ale_distortion: n.ale_distortion.unwrap_or(dn.ale_distortion),
                 threads: n.threads.unwrap_or(dn.threads),
+                stress_reconstruction: n.stress_reconstruction.unwrap_or(dn.stress_reconstruction),
             },
             steady: Steady {
                 min_impacts: s.min_impacts.unwrap_or(ds.min_impacts),

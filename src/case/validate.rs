@@ -163,6 +163,7 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
         return err("numerics.ale_shift", format!("must be in [0, 0.5], got {}", fmt_num(n.ale_shift)));
     }
     positive(file, "numerics.ale_distortion", n.ale_distortion)?;
+    non_negative(file, "numerics.stress_reconstruction", n.stress_reconstruction)?;
 
     // [steady]
     if s.min_impacts < 2 {

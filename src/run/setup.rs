@@ -84,6 +84,7 @@ pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
         cfl: case.numerics.cfl,
         boundary_damping: boundary,
         geometry_tolerance: case.numerics.geometry_tolerance,
+        curvature_clip: case.numerics.stress_reconstruction,
         ale: crate::solver::ale::AleParams { shift: case.numerics.ale_shift, distortion: case.numerics.ale_distortion },
         ..Default::default()
     }

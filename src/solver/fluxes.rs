@@ -2,7 +2,7 @@
 //!
 //! For a pair (i, j) with `n = βᵢⱼ/|βᵢⱼ|` and the interface velocity jump `Δu`:
 //!
-//! `Fᵢⱼ = −(pᵢ Γᵢⱼ − pⱼ Γⱼᵢ) + ½(sᵢ Mᵢ⁻ᵀ + sⱼ Mⱼ⁻ᵀ) βᵢⱼ + ½|βᵢⱼ| [Z_p (Δu·n) n + Z_s (Δu − (Δu·n) n)]`,
+//! `Fᵢⱼ = −(pᵢ Γᵢⱼ − pⱼ Γⱼᵢ) + ½(sᵢ Mᵢ⁻ᵀ + sⱼ Mⱼ⁻ᵀ) βᵢⱼ + Fᵢⱼᶜ + ½|βᵢⱼ| [Z_p (Δu·n) n + Z_s (Δu − (Δu·n) n)]`,
 //! `Z_p = ρ̄ c_L`, `Z_s = ρ̄ c_S`.
 //!
 //! Both conservative parts are antisymmetric in (i, j) (momentum to round-off) and each is the
@@ -13,7 +13,26 @@
 //! * deviator: `Σᵢ uᵢ·fᵢˢ = −Σᵢ Vᵢ sᵢ : L̃ᵢ` with the corrected gradient `L̃ᵢ = Lᵢ Mᵢ⁻¹`.
 //!
 //! In the interior of a regular lattice `M = I`, and for smooth fields both reduce to the central
-//! traction `½(σᵢ + σⱼ)βᵢⱼ`.
+//! traction `½(σᵢ + σⱼ)βᵢⱼ`, whose phase error is second order: a plane wave lags by ≈ θ²/6
+//! (θ = 2π Δx/λ; −1.8 % at 20 particles per wavelength).
+//!
+//! **Curvature correction** `Fᵢⱼᶜ` (MUSCL): each stress scalar q of (p, sᵢⱼ) is reconstructed
+//! linearly from both sides to the pair midpoint with the corrected gradients `∇qᵢ`
+//! ([`stress_gradients_into`]); the mean of the two reconstructions is `½(qᵢ + qⱼ) + cᵢⱼ` with
+//! `cᵢⱼ = ¼(∇qᵢ − ∇qⱼ)·(xⱼ − xᵢ)`, clipped to `|cᵢⱼ| ≤ κ |qⱼ − qᵢ|` (κ =
+//! [`super::SolverParams::curvature_clip`]), which switches it off on discontinuities and at
+//! the extremum of a jump. It acts only between interior particles (both with zero free-surface
+//! area Aᵇ): with the one-sided gradients of surface particles it fed energy into a free 6³
+//! block's vibration (kinetic + elastic ×1.4 over 1000 steps against ×0.56 without), while
+//! interior-only it changes that energy by 0.3 %. Added to both sides of the pair:
+//! `Fᵢⱼᶜ = [½ cˢᵢⱼ (Mᵢ⁻ᵀ + Mⱼ⁻ᵀ) − cᵖᵢⱼ I] βᵢⱼ`, antisymmetric like the rest (momentum stays
+//! exact), zero for linear fields. On a regular lattice it turns the central stress divergence
+//! into `(6 sin θ − sin 2θ)/(4θ) ≈ 1 + θ²/12` times the exact one, so the wave lags only by
+//! ≈ θ²/24 (measured −0.56 % at 20 ppw, tests/verification_waves.rs). It is not the adjoint of
+//! the kinematics, so its power `−Fᵢⱼᶜ·(uⱼ − uᵢ)` is booked separately
+//! ([`super::EnergyBook::flux_reconstruction`]); on the regular lattice it conserves the
+//! modified energy `½uᵀS⁻¹u + elastic` (S symmetric positive), i.e. it oscillates, it does
+//! not drift.
 //!
 //! `Δu` is the jump of the linearly reconstructed velocities at the pair midpoint,
 //! `Δu_rec = (uⱼ − uᵢ) − ½(L̃ᵢ + L̃ⱼ)(xⱼ − xᵢ)`, used per component where it is smaller in
@@ -52,6 +71,72 @@ pub struct FluxInput<'a> {
     pub c_shear: f64,
     /// Use the limited linear reconstruction of the velocity jump.
     pub reconstruct: bool,
+    /// Stress gradients `∇qᵢ` ([`stress_gradients_into`]) for the curvature correction of the
+    /// central traction; `None` = central traction only.
+    pub stress_grad: Option<&'a [StressGradient]>,
+    /// Clip κ of the curvature correction: `|cᵢⱼ| ≤ κ |qⱼ − qᵢ|` (–).
+    pub curvature_clip: f64,
+}
+
+/// Gradients (Pa/m) of the seven stress scalars (p, s_xx, s_yy, s_zz, s_xy, s_yz, s_xz).
+pub type StressGradient = [Vec3; 7];
+
+/// Corrected gradients of the seven stress scalars q = (p, s_xx, s_yy, s_zz, s_xy, s_yz, s_xz):
+/// `∇qᵢ = Mᵢ⁻ᵀ (1/2Vᵢ) Σⱼ (qⱼ − qᵢ) βᵢⱼ`, exact for linear fields (as `L̃ᵢ` of the kinematics).
+pub fn stress_gradients_into(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    p: &[f64],
+    s: &[SymTensor3],
+    volume: &[f64],
+    minv: &[Mat3],
+    out: &mut Vec<StressGradient>,
+) {
+    out.resize(p.len(), [Vec3::zeros(); 7]);
+    out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, g)| {
+        let mut acc = [Vec3::zeros(); 7];
+        let (pi, si) = (p[i], &s[i].0);
+        for sl in nb.range(i) {
+            let j = nb.index[sl] as usize;
+            let b = geom.beta(nb, sl);
+            acc[0] += b * (p[j] - pi);
+            let sj = &s[j].0;
+            for k in 0..6 {
+                acc[k + 1] += b * (sj[k] - si[k]);
+            }
+        }
+        let t = minv[i].transpose() * (0.5 / volume[i]);
+        for k in 0..7 {
+            g[k] = t * acc[k];
+        }
+    });
+}
+
+/// Clipped curvature correction of one stress scalar at a pair midpoint:
+/// `c = ¼(∇qᵢ − ∇qⱼ)·(xⱼ − xᵢ)`, limited to `|c| ≤ κ |qⱼ − qᵢ|`. `½(qᵢ + qⱼ) + c` is the mean
+/// of the two linear reconstructions at the midpoint; the clip switches it off where the field
+/// is not smooth on the pair's scale (extrema of the jump, discontinuities).
+#[inline]
+fn curvature(gi: &Vec3, gj: &Vec3, r: &Vec3, qi: f64, qj: f64, clip: f64) -> f64 {
+    let c = 0.25 * (gi - gj).dot(r);
+    let lim = clip * (qj - qi).abs();
+    c.clamp(-lim, lim)
+}
+
+/// Curvature correction of the traction of pair (i, j) with `βᵢⱼ = b`:
+/// `Fᵢⱼᶜ = [½ cˢᵢⱼ (Mᵢ⁻ᵀ + Mⱼ⁻ᵀ) − cᵖᵢⱼ I] βᵢⱼ`, each c from [`curvature`].
+#[inline]
+fn curvature_force(inp: &FluxInput<'_>, gs: &[StressGradient], i: usize, j: usize, b: &Vec3) -> Vec3 {
+    let r = inp.x[j] - inp.x[i];
+    let (gi, gj) = (&gs[i], &gs[j]);
+    let kap = inp.curvature_clip;
+    let cp = curvature(&gi[0], &gj[0], &r, inp.p[i], inp.p[j], kap);
+    let (si, sj) = (&inp.s[i].0, &inp.s[j].0);
+    let mut cs = [0.0; 6];
+    for (k, c) in cs.iter_mut().enumerate() {
+        *c = curvature(&gi[k + 1], &gj[k + 1], &r, si[k], sj[k], kap);
+    }
+    SymTensor3(cs).to_matrix() * ((inp.minv[i].transpose() + inp.minv[j].transpose()) * (b * 0.5)) - b * cp
 }
 
 /// Limited jump: the reconstructed jump where it is smaller than the raw one (smooth fields,
@@ -66,15 +151,16 @@ fn limited(raw: f64, rec: f64) -> f64 {
     }
 }
 
-/// Pass A: pair force and dissipated power for every slot whose neighbour index is larger.
-/// `s_corr` is scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair).
+/// Pass A: pair force and the power of its non-adjoint parts for every slot whose neighbour
+/// index is larger: `pair_power[s] = [−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W). `s_corr` is
+/// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair).
 pub fn pair_forces_into(
     inp: &FluxInput<'_>,
     geom: &Geometry,
     nb: &NeighbourCsr,
     s_corr: &mut Vec<Mat3>,
     pair_force: &mut Vec<Vec3>,
-    pair_power: &mut Vec<f64>,
+    pair_power: &mut Vec<[f64; 2]>,
 ) {
     let n = inp.x.len();
     s_corr.resize(n, Mat3::zeros());
@@ -83,7 +169,7 @@ pub fn pair_forces_into(
     });
     let s_corr = &*s_corr;
     pair_force.resize(nb.index.len(), Vec3::zeros());
-    pair_power.resize(nb.index.len(), 0.0);
+    pair_power.resize(nb.index.len(), [0.0; 2]);
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
     (0..n).into_par_iter().with_min_len(64).for_each(|i| {
@@ -99,10 +185,16 @@ pub fn pair_forces_into(
             let bn = b.norm();
             let sj = s_corr[j];
             let mut f = (si + sj) * b * 0.5 - (g_ij * inp.p[i] - g_ji * inp.p[j]);
-            let mut power = 0.0;
+            let du_raw = inp.u[j] - inp.u[i];
+            let mut power = [0.0; 2];
+            let interior = geom.boundary_area[i] == 0.0 && geom.boundary_area[j] == 0.0;
+            if let Some(gs) = inp.stress_grad.filter(|_| interior) {
+                let fr = curvature_force(inp, gs, i, j, &b);
+                f += fr;
+                power[1] = -fr.dot(&du_raw);
+            }
             if bn > 0.0 {
                 let nrm = b / bn;
-                let du_raw = inp.u[j] - inp.u[i];
                 let du = if inp.reconstruct {
                     let rec = du_raw - (inp.l[i] + inp.l[j]) * (inp.x[j] - inp.x[i]) * 0.5;
                     Vec3::new(limited(du_raw.x, rec.x), limited(du_raw.y, rec.y), limited(du_raw.z, rec.z))
@@ -114,7 +206,7 @@ pub fn pair_forces_into(
                 let fd = (nrm * (dun * inp.c_long) + (du - nrm * dun) * inp.c_shear) * (0.5 * bn * rho);
                 f += fd;
                 // Work done by the dissipative force per unit time: Fd·uᵢ − Fd·uⱼ.
-                power = -fd.dot(&du_raw);
+                power[0] = -fd.dot(&du_raw);
             }
             // SAFETY: slot s belongs to particle i's row only.
             unsafe {
@@ -139,4 +231,35 @@ pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec
         }
         *f = acc;
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curvature_correction_vanishes_for_linear_fields_and_is_quarter_curvature_for_quadratics() {
+        let (xi, xj) = (Vec3::new(1.0, 2.0, 0.5), Vec3::new(1.5, 2.0, 0.5));
+        let r = xj - xi;
+        // q = 3 + 2x − y: equal gradients, no correction.
+        let g = Vec3::new(2.0, -1.0, 0.0);
+        assert_eq!(curvature(&g, &g, &r, 3.0 + 2.0 - 2.0, 3.0 + 3.0 - 2.0, 1.0), 0.0);
+        // q = x²: ∇q = 2x, c = ¼(2xᵢ − 2xⱼ)Δx = −½Δx² = −¼ q'' Δx².
+        let (gi, gj) = (Vec3::new(2.0 * xi.x, 0.0, 0.0), Vec3::new(2.0 * xj.x, 0.0, 0.0));
+        let c = curvature(&gi, &gj, &r, xi.x * xi.x, xj.x * xj.x, 1.0);
+        assert!((c + 0.5 * 0.25).abs() < 1e-15, "c = {c}");
+    }
+
+    #[test]
+    fn curvature_correction_is_clipped_beside_a_jump() {
+        // A step between i and j seen from the pair (i−1, i): equal values, gradient 0 at i−1
+        // and ½/Δx at i (central difference across the step) — no correction may appear.
+        let r = Vec3::new(1.0, 0.0, 0.0);
+        let (g_left, g_i) = (Vec3::zeros(), Vec3::new(0.5, 0.0, 0.0));
+        assert_eq!(curvature(&g_left, &g_i, &r, 0.0, 0.0, 1.0), 0.0);
+        // Otherwise limited to κ|qⱼ − qᵢ|.
+        let c = curvature(&Vec3::new(4.0, 0.0, 0.0), &Vec3::zeros(), &r, 0.0, 0.1, 1.0);
+        assert_eq!(c, 0.1);
+        assert_eq!(curvature(&Vec3::new(4.0, 0.0, 0.0), &Vec3::zeros(), &r, 0.0, 0.1, 0.5), 0.05);
+    }
 }

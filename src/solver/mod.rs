@@ -41,6 +41,10 @@ pub struct SolverParams {
     pub skin_fraction: f64,
     /// Limited linear reconstruction of the velocity jump in the Riemann term. Default true.
     pub reconstruct: bool,
+    /// Clip κ of the curvature correction of the central traction (the mean of the limited
+    /// linear reconstructions of the stresses at the pair midpoints, [`fluxes`]):
+    /// `|cᵢⱼ| ≤ κ|qⱼ − qᵢ|`; 0 = central traction only. Default 1.
+    pub curvature_clip: f64,
     /// Smallest det Mᵢ for which the gradient correction is applied. Default 0.05.
     pub min_moment_det: f64,
     /// Gravity g (m/s²). Default (0, 0, −9.81).
@@ -69,6 +73,7 @@ impl Default for SolverParams {
             contact_cfl: 0.3,
             skin_fraction: 0.3,
             reconstruct: true,
+            curvature_clip: 1.0,
             min_moment_det: 0.05,
             gravity: Vec3::new(0.0, 0.0, -9.81),
             boundary_damping: 0.0,
@@ -87,6 +92,10 @@ pub struct EnergyBook {
     pub plastic_work: f64,
     /// Work removed by the Riemann dissipation.
     pub flux_dissipation: f64,
+    /// Work removed by the curvature correction of the traction (sign-indefinite: it is not
+    /// the adjoint of the kinematics; small and oscillating, see [`fluxes`]).
+    #[serde(default)]
+    pub flux_reconstruction: f64,
     /// Work removed by boundary and global damping.
     pub damping: f64,
     /// Work of the contact forces on the target.
@@ -245,9 +254,10 @@ pub struct Workspace {
     grad: Vec<Mat3>,
     minv: Vec<Mat3>,
     s_corr: Vec<Mat3>,
+    stress_grad: Vec<fluxes::StressGradient>,
     force: Vec<Vec3>,
     pair_force: Vec<Vec3>,
-    pair_power: Vec<f64>,
+    pair_power: Vec<[f64; 2]>,
     contact_list: Vec<u32>,
     contact_force: Vec<(u32, Vec3, Vec3)>,
     errors: Vec<Option<ConstitutiveError>>,
@@ -625,6 +635,18 @@ impl Solver {
         // 5. Forces.
         {
             let nb = self.neighbours.exact();
+            let kap = self.params.curvature_clip;
+            if kap > 0.0 {
+                fluxes::stress_gradients_into(
+                    &self.geometry,
+                    nb,
+                    &p.pressure,
+                    &p.stress_dev,
+                    &p.volume,
+                    &self.ws.minv,
+                    &mut self.ws.stress_grad,
+                );
+            }
             let inp = fluxes::FluxInput {
                 x: &p.position,
                 u: &p.velocity,
@@ -636,6 +658,8 @@ impl Solver {
                 c_long: self.c_long,
                 c_shear: self.c_shear,
                 reconstruct: self.params.reconstruct,
+                stress_grad: if kap > 0.0 { Some(&self.ws.stress_grad) } else { None },
+                curvature_clip: kap,
             };
             fluxes::pair_forces_into(
                 &inp,
@@ -648,8 +672,9 @@ impl Solver {
             self.ws.force.resize(n, Vec3::zeros());
             fluxes::gather_forces_into(nb, &self.ws.pair_force, &mut self.ws.force);
         }
-        let diss = crate::par::chunked_sum(self.ws.pair_power.len(), |s| self.ws.pair_power[s]);
-        world.energy.flux_dissipation -= diss * dt;
+        let pw = &self.ws.pair_power;
+        world.energy.flux_dissipation -= dt * crate::par::chunked_sum(pw.len(), |s| pw[s][0]);
+        world.energy.flux_reconstruction -= dt * crate::par::chunked_sum(pw.len(), |s| pw[s][1]);
         // Damping and gravity (per particle), velocities at the half step.
         let g = self.params.gravity;
         let (cb, cg) = (self.params.boundary_damping, self.params.global_damping);
