@@ -82,7 +82,8 @@ pub struct FluxInput<'a> {
 pub type StressGradient = [Vec3; 7];
 
 /// Corrected gradients of the seven stress scalars q = (p, s_xx, s_yy, s_zz, s_xy, s_yz, s_xz):
-/// `∇qᵢ = Mᵢ⁻ᵀ (1/2Vᵢ) Σⱼ (qⱼ − qᵢ) βᵢⱼ`, exact for linear fields (as `L̃ᵢ` of the kinematics).
+/// `∇qᵢ = Mᵢ⁻ᵀ (1/2Vᵢ) Σⱼ (qⱼ − qᵢ) βᵢⱼ`, exact for linear fields (as `L̃ᵢ` of the kinematics);
+/// zero for free-surface particles (`Aᵇᵢ > 0`), which the correction leaves out.
 pub fn stress_gradients_into(
     geom: &Geometry,
     nb: &NeighbourCsr,
@@ -94,6 +95,11 @@ pub fn stress_gradients_into(
 ) {
     out.resize(p.len(), [Vec3::zeros(); 7]);
     out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, g)| {
+        if geom.boundary_area[i] > 0.0 {
+            // Surface particles take no curvature correction (see the module docs).
+            *g = [Vec3::zeros(); 7];
+            return;
+        }
         let mut acc = [Vec3::zeros(); 7];
         let (pi, si) = (p[i], &s[i].0);
         for sl in nb.range(i) {
