@@ -158,16 +158,15 @@ fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_a
         "bulk phase speed vs c_L {c:.1}: corrected 20 ppw {v20:.1} ({e20:+.4}), 40 ppw {v40:.1} ({e40:+.4}), order {order:.2}; \
          central 20 ppw {w20:.1} ({f20:+.4}), 40 ppw {w40:.1} ({f40:+.4}), order {order_central:.2}"
     );
-    let test = "test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw";
     eprintln!(
-        "VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt {test}"
+        "VERIFY name=waves.phase_speed_20ppw measured={v20:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw"
     );
     eprintln!(
-        "VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt {test}"
+        "VERIFY name=waves.phase_speed_40ppw measured={v40:e} expected={c:e} tolerance=0.01 unit=m/s cmp=rel_lt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw"
     );
-    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt {test}");
-    eprintln!("VERIFY name=waves.phase_speed_20ppw_central measured={w20:e} expected={c:e} tolerance=0 unit=m/s cmp=info {test}");
-    eprintln!("VERIFY name=waves.phase_speed_order_central measured={order_central:e} expected=2 tolerance=1.7 unit=– cmp=gt {test}");
+    eprintln!("VERIFY name=waves.phase_speed_order measured={order:e} expected=2 tolerance=1.7 unit=– cmp=gt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw");
+    eprintln!("VERIFY name=waves.phase_speed_20ppw_central measured={w20:e} expected={c:e} tolerance=0 unit=m/s cmp=info test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw");
+    eprintln!("VERIFY name=waves.phase_speed_order_central measured={order_central:e} expected=2 tolerance=1.7 unit=– cmp=gt test=elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw");
     assert!(
         e20.abs() < 0.01 && e40.abs() < 0.01,
         "phase speed at 20 / 40 ppw {v20:.1} / {v40:.1} vs c_L = sqrt((K+4G/3)/ρ) = {c:.1}: {e20:+.4} / {e40:+.4} (tolerance 1 %)"
