@@ -31,7 +31,8 @@ fn setup(dx: f64, width: f64, depth: f64, morton: bool) -> (World, Solver) {
         penalty_factor: 100.0,
         effective_modulus: hertz::effective_modulus(mat.elastic.youngs_modulus, mat.elastic.poisson_ratio, None),
         friction: 0.5,
-        slip_regularisation: 0.055,
+        tangential_stiffness_ratio: fvpm::contact::friction::mindlin_stiffness_ratio(mat.elastic.poisson_ratio),
+        rotation: false,
     };
     let params = SolverParams { geometry_tolerance: 0.002, ..Default::default() };
     let mut world = World { particles: spec.build(), ..Default::default() };

@@ -48,6 +48,7 @@ fn record(i: usize, v: f64, deg: f64, y: f64, eroded: f64, m: f64) -> ImpactReco
         cumulative_erodent_mass_kg: m * (i + 1) as f64,
         cumulative_eroded_mass_kg: eroded * (i + 1) as f64,
         max_penalty_overlap_m: 0.0,
+        ..Default::default()
     }
 }
 

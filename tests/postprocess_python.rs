@@ -88,6 +88,7 @@ fn impacts(n: usize) -> Vec<ImpactRecord> {
             cumulative_erodent_mass_kg: ce,
             cumulative_eroded_mass_kg: ct,
             max_penalty_overlap_m: 0.0,
+            ..Default::default()
         });
     }
     out

@@ -8,6 +8,13 @@ use fvpm::math::Vec3;
 use fvpm::particles::lattice::TargetSpec;
 use fvpm::solver::{Solver, SolverParams, World};
 
+/// Each particle's friction is at most μ times its own normal force, exactly. The impulses
+/// measured here are projections: J_n the vertical part of the normal forces, J_t the horizontal
+/// part of the friction. Over an indented contact the normals tilt by up to a/R (≈ 0.15 here),
+/// so in full sliding the projected ratio may exceed μ by O((a/R)²) ≈ 2 %: measured 3×10⁻⁴ for a
+/// spinning and 1.6×10⁻³ for a translating sphere at 20 m/s, 30°, μ = 0.3.
+const PROJECTION_TOL: f64 = 1e-2;
+
 struct Outcome {
     v_in: Vec3,
     v_out: Vec3,
@@ -20,8 +27,13 @@ struct Outcome {
 }
 
 /// A 60 µm rigid SiC sphere at `speed` and `angle_deg` on an elastic Ti-6Al-4V block
-/// (yield out of reach), friction `mu`; ≈ 2 k particles.
+/// (yield out of reach), friction `mu`; ≈ 2 k particles. Translating only (the default).
 fn oblique(speed: f64, angle_deg: f64, mu: f64) -> Outcome {
+    oblique_with(speed, angle_deg, mu, false, 0.3)
+}
+
+/// As [`oblique`], with the sphere's spin switched on or off and the acoustic CFL number given.
+fn oblique_with(speed: f64, angle_deg: f64, mu: f64, rotation: bool, cfl: f64) -> Outcome {
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
     let dx = 4.0e-6;
     let spec = TargetSpec {
@@ -34,8 +46,8 @@ fn oblique(speed: f64, angle_deg: f64, mu: f64) -> Outcome {
         fixed_layers: 1,
         damping_layers: 0,
     };
-    let c = contact_for(&mat, 100.0, mu);
-    let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: 0.002, ..Default::default() };
+    let c = fvpm::contact::ContactParams { rotation, ..contact_for(&mat, 100.0, mu) };
+    let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: 0.002, cfl, ..Default::default() };
     let (mut w, mut s): (World, Solver) = setup(spec.build(), mat, params, c);
     let top =
         w.particles.position.iter().zip(&w.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
@@ -97,14 +109,14 @@ fn frictionless_oblique_impact_keeps_tangential_velocity_and_spin_zero() {
 }
 
 #[test]
-fn friction_impulse_is_bounded_by_mu_times_normal_impulse_and_spins_the_sphere_up() {
+fn friction_impulse_is_bounded_by_mu_times_normal_impulse_and_spins_a_rotating_sphere_up() {
     let mu = 0.3;
-    let o = oblique(20.0, 30.0, mu);
+    let o = oblique_with(20.0, 30.0, mu, true, 0.3);
     let jt = o.tangential_impulse.norm();
     eprintln!("mu={mu}: J_t {jt:.3e}, mu J_n {:.3e}, spin {:?}", mu * o.normal_impulse, o.spin);
     assert!(o.normal_impulse > 0.0);
     assert!(
-        jt <= mu * o.normal_impulse * (1.0 + 1e-12),
+        jt <= mu * o.normal_impulse * (1.0 + PROJECTION_TOL),
         "tangential impulse {jt:e} > μ J_n = {:e}",
         mu * o.normal_impulse
     );
@@ -117,4 +129,63 @@ fn friction_impulse_is_bounded_by_mu_times_normal_impulse_and_spins_the_sphere_u
     let got = o.spin.y;
     assert!(((got - expect) / expect).abs() < 0.02, "spin {got:.4e} rad/s vs 5 J_t/(2 m R) = {expect:.4e}");
     assert!(o.momentum_error < 1e-10, "momentum error {:.2e} of m v", o.momentum_error);
+}
+
+#[test]
+fn a_translating_sphere_does_not_spin_and_friction_slows_it_as_mu_times_the_normal_impulse() {
+    // The study's erodent only translates: m dC/dt = mg + f_c. At 30° and μ = 0.3 the sphere
+    // slides throughout (tan 60° > μ(1 + e)...): J_t = μ J_n to the stick spring's few per cent.
+    let mu = 0.3;
+    let o = oblique(20.0, 30.0, mu);
+    let jt = o.tangential_impulse.norm();
+    eprintln!("translating, mu={mu}: J_t {jt:.4e}, mu J_n {:.4e}, spin {:?}", mu * o.normal_impulse, o.spin);
+    assert_eq!(o.spin.norm(), 0.0, "a translating sphere keeps ω = 0");
+    assert!(
+        jt <= mu * o.normal_impulse * (1.0 + PROJECTION_TOL),
+        "J_t {jt:.5e} vs μ J_n {:.5e}",
+        mu * o.normal_impulse
+    );
+    assert!(jt >= 0.97 * mu * o.normal_impulse, "sliding: J_t {jt:.4e} vs μ J_n {:.4e}", mu * o.normal_impulse);
+    let dvt = o.v_in.x - o.v_out.x;
+    // The rest of the slow-down is the horizontal part of the tilted normal forces (ploughing):
+    // 1.6 % of m v_t without friction (test above), ≈ 4 % of J_t here.
+    assert!(
+        ((dvt * o.mass - jt) / jt).abs() < 0.06,
+        "tangential slow-down m Δv_t {:.4e} vs J_t {jt:.4e}",
+        dvt * o.mass
+    );
+    assert!(o.momentum_error < 1e-10, "momentum error {:.2e} of m v", o.momentum_error);
+}
+
+#[test]
+fn the_tangential_impulse_of_an_oblique_impact_does_not_depend_on_the_time_step() {
+    // In the stick regime the friction is the tangential spring's, a function of the slip
+    // history: halving Δt (CFL 0.3 → 0.15) changes the friction impulse by < 2 %. μ = 1 at 45°
+    // makes the contact stick for part of the impact (the earlier cap mᵢ|v_t|/Δt made it a
+    // Δt-dependent dashpot there).
+    let mu = 1.0;
+    let a = oblique_with(20.0, 45.0, mu, false, 0.3);
+    let b = oblique_with(20.0, 45.0, mu, false, 0.15);
+    let (ja, jb) = (a.tangential_impulse.norm(), b.tangential_impulse.norm());
+    let rel = (ja - jb) / jb;
+    eprintln!(
+        "mu={mu}, 45°: J_t {ja:.5e} (CFL 0.3), {jb:.5e} (CFL 0.15), {rel:+.4}; μJ_n {:.5e}, {:.5e}",
+        mu * a.normal_impulse,
+        mu * b.normal_impulse
+    );
+    assert!(rel.abs() < 0.02, "tangential impulse changed by {rel:+.4} when Δt was halved (tolerance 2 %)");
+    // Partly stuck: below the sliding bound.
+    assert!(ja < 0.99 * mu * a.normal_impulse, "J_t {ja:.4e} vs μ J_n {:.4e}", mu * a.normal_impulse);
+}
+
+#[test]
+fn a_spinning_sphere_takes_less_friction_impulse_than_a_translating_one() {
+    // With spin the contact point starts rolling once v_t − ωR = 0 (after J_t = (2/7) m v_t),
+    // so friction stops acting; a translating sphere slides on. μ = 1, 30°, 20 m/s.
+    let (t, r) = (oblique_with(20.0, 30.0, 1.0, false, 0.3), oblique_with(20.0, 30.0, 1.0, true, 0.3));
+    let (jt, jr) = (t.tangential_impulse.norm(), r.tangential_impulse.norm());
+    let rolling = 2.0 / 7.0 * r.mass * r.v_in.x;
+    eprintln!("mu=1, 30°: J_t translating {jt:.4e}, spinning {jr:.4e}, (2/7) m v_t = {rolling:.4e}");
+    assert!(jr < 0.9 * jt, "spin must cap the friction impulse: {jr:.4e} vs {jt:.4e}");
+    assert!(jr <= rolling * 1.05, "spinning: J_t {jr:.4e} above the rolling bound {rolling:.4e}");
 }

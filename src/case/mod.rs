@@ -125,6 +125,8 @@ pub struct ErodentInput {
     pub angle_deg: Option<f64>,
     /// See [`Erodent::friction`].
     pub friction: Option<f64>,
+    /// See [`Erodent::rotation`].
+    pub rotation: Option<bool>,
     /// See [`Erodent::impacts`].
     pub impacts: Option<u32>,
     /// See [`Erodent::seed`].
@@ -145,12 +147,16 @@ pub struct NumericsInput {
     pub output_interval: Option<u64>,
     /// See [`Numerics::penalty_factor`].
     pub penalty_factor: Option<f64>,
+    /// See [`Numerics::contact_cfl`].
+    pub contact_cfl: Option<f64>,
     /// See [`Numerics::max_impact_time`] (s).
     pub max_impact_time: Option<f64>,
     /// See [`Numerics::relaxation_time`] (s).
     pub relaxation_time: Option<f64>,
     /// See [`Numerics::relaxation_damping`] (1/s).
     pub relaxation_damping: Option<f64>,
+    /// See [`Numerics::relaxation_energy_fraction`].
+    pub relaxation_energy_fraction: Option<f64>,
     /// See [`Numerics::geometry_tolerance`].
     pub geometry_tolerance: Option<f64>,
     /// See [`Numerics::ale_shift`].
@@ -258,7 +264,7 @@ impl Default for Target {
 }
 
 /// `[erodent]`: the spheres and the impact sequence. Defaults in brackets (a 100 µm SiC sphere
-/// at 55 m/s and 45°, as in the reference study).
+/// at 55 m/s and 45°, translating, frictionless, as in the reference study's model curves).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Erodent {
@@ -277,8 +283,14 @@ pub struct Erodent {
     pub velocity: f64,
     /// Impact angle from the surface, degrees, in (0, 90]; 90 is normal impact [45.0].
     pub angle_deg: f64,
-    /// Coulomb friction coefficient μ between sphere and target, ≥ 0 [0.5].
+    /// Coulomb friction coefficient μ between sphere and target, ≥ 0 \[0.0\]: the reference
+    /// study's model curves (its Figs. 2–5) are frictionless; its friction sweep (Fig. 6) uses
+    /// μ up to 1.0.
     pub friction: f64,
+    /// `false`: the sphere only translates, as in the reference study's equation of motion
+    /// `m dC/dt = mg + f_c`; `true`: it is a rigid body that also spins under the friction
+    /// torque (rolling then caps the friction work near (2/7)·½mv_t²) [false].
+    pub rotation: bool,
     /// Number of impacts, ≥ 1 \[200\].
     pub impacts: u32,
     /// Seed of the impact-point sequence \[1\].
@@ -288,7 +300,7 @@ pub struct Erodent {
     pub spot_diameter: f64,
     /// Initial clearance at the start of each impact: the sphere starts this height above the
     /// point of its flight line where it would first touch any material (crater lips included),
-    /// m, ≥ 0 [1.0e-6].
+    /// m, ≥ 0 [1.0e-7].
     pub start_gap: f64,
 }
 
@@ -302,11 +314,12 @@ impl Default for Erodent {
             poisson_ratio: 0.17,
             velocity: 55.0,
             angle_deg: 45.0,
-            friction: 0.5,
+            friction: 0.0,
+            rotation: false,
             impacts: 200,
             seed: 1,
             spot_diameter: 4.0e-5,
-            start_gap: 1.0e-6,
+            start_gap: 1.0e-7,
         }
     }
 }
@@ -324,12 +337,19 @@ pub struct Numerics {
     /// deformation carries the compliance; `max_penalty_overlap_m` in impacts.csv shows it);
     /// with k_p = 1 the penalty alone would absorb about half the Hertz indentation.
     pub penalty_factor: f64,
+    /// Safety factor C_c of the contact limit `Δt ≤ C_c · 2√(mᵢ/kᵢ)` (explicit stability of a
+    /// particle on its Hertz-penalty spring, kᵢ = dfₙ/dδ), in (0, 1] \[0.3\].
+    pub contact_cfl: f64,
     /// Time-out of one impact, s, > 0 [1.0e-6].
     pub max_impact_time: f64,
-    /// Duration of the damped relaxation phase after each impact, s, ≥ 0 [2.0e-7].
+    /// Longest duration of the damped relaxation phase after each impact, s, ≥ 0 [2.0e-7].
     pub relaxation_time: f64,
     /// Velocity damping rate during relaxation, 1/s, ≥ 0; 0 = automatic [0.0].
     pub relaxation_damping: f64,
+    /// The relaxation ends early once the target's kinetic energy has stayed below this
+    /// fraction of the erodent's incoming energy ½mv² for a quarter period of the block's
+    /// lowest thickness mode, in [0, 1); 0 = always relax for `relaxation_time` \[1e-4\].
+    pub relaxation_energy_fraction: f64,
     /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
     /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
     /// the measured error against exact every-step geometry.
@@ -356,9 +376,11 @@ impl Default for Numerics {
             cfl: 0.3,
             output_interval: 0,
             penalty_factor: 100.0,
+            contact_cfl: 0.3,
             max_impact_time: 1.0e-6,
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,
+            relaxation_energy_fraction: 1.0e-4,
             geometry_tolerance: 0.002,
             ale_shift: 0.0,
             ale_distortion: 0.02,
@@ -481,6 +503,7 @@ impl Case {
                 velocity: e.velocity.unwrap_or(de.velocity),
                 angle_deg: e.angle_deg.unwrap_or(de.angle_deg),
                 friction: e.friction.unwrap_or(de.friction),
+                rotation: e.rotation.unwrap_or(de.rotation),
                 impacts: e.impacts.unwrap_or(de.impacts),
                 seed: e.seed.unwrap_or(de.seed),
                 spot_diameter: e.spot_diameter.unwrap_or(de.spot_diameter),
@@ -490,9 +513,11 @@ impl Case {
                 cfl: n.cfl.unwrap_or(dn.cfl),
                 output_interval: n.output_interval.unwrap_or(dn.output_interval),
                 penalty_factor: n.penalty_factor.unwrap_or(dn.penalty_factor),
+                contact_cfl: n.contact_cfl.unwrap_or(dn.contact_cfl),
                 max_impact_time: n.max_impact_time.unwrap_or(dn.max_impact_time),
                 relaxation_time: n.relaxation_time.unwrap_or(dn.relaxation_time),
                 relaxation_damping: n.relaxation_damping.unwrap_or(dn.relaxation_damping),
+                relaxation_energy_fraction: n.relaxation_energy_fraction.unwrap_or(dn.relaxation_energy_fraction),
                 geometry_tolerance: n.geometry_tolerance.unwrap_or(dn.geometry_tolerance),
                 ale_shift: n.ale_shift.unwrap_or(dn.ale_shift),
                 ale_distortion: n.ale_distortion.unwrap_or(dn.ale_distortion),

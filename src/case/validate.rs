@@ -153,9 +153,18 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     if !(n.penalty_factor.is_finite() && n.penalty_factor >= 1.0) {
         return err("numerics.penalty_factor", format!("must be >= 1, got {}", fmt_num(n.penalty_factor)));
     }
+    if !(n.contact_cfl > 0.0 && n.contact_cfl <= 1.0) {
+        return err("numerics.contact_cfl", format!("must be in (0, 1], got {}", fmt_num(n.contact_cfl)));
+    }
     positive(file, "numerics.max_impact_time", n.max_impact_time)?;
     non_negative(file, "numerics.relaxation_time", n.relaxation_time)?;
     non_negative(file, "numerics.relaxation_damping", n.relaxation_damping)?;
+    if !(n.relaxation_energy_fraction >= 0.0 && n.relaxation_energy_fraction < 1.0) {
+        return err(
+            "numerics.relaxation_energy_fraction",
+            format!("must be in [0, 1), got {}", fmt_num(n.relaxation_energy_fraction)),
+        );
+    }
     if !(n.geometry_tolerance >= 0.0 && n.geometry_tolerance < 1.0) {
         return err("numerics.geometry_tolerance", format!("must be in [0, 1), got {}", fmt_num(n.geometry_tolerance)));
     }

@@ -26,6 +26,13 @@ pub struct ImpactRecorder {
     pub tangential_impulse_vec: Vec3,
     /// Height of the initial free surface above the impact point (m).
     pub surface_z: f64,
+    /// First contact point (m): sphere centre + R n̂ at the first contact step, n̂ the
+    /// normal-force-weighted contact normal (zeros before contact).
+    #[serde(default)]
+    pub first_contact_point: Vec3,
+    /// Local impact angle from the surface at the first contact, `asin(v̂_in · n̂)` (degrees).
+    #[serde(default)]
+    pub local_angle_deg: f64,
 }
 
 impl ImpactRecorder {
@@ -61,6 +68,21 @@ impl ImpactRecorder {
         self.tangential_impulse_vec += friction_on_sphere * dt;
         self.max_penetration = self.max_penetration.max(self.surface_z - z_low);
         self.max_penalty_overlap = self.max_penalty_overlap.max(overlap);
+    }
+
+    /// Notes the first contact: sphere centre `centre`, radius `radius`, and the sum of the
+    /// normal forces on the target particles `normal_force_on_target` (its direction is the
+    /// force-weighted contact normal, pointing into the target). Only the first call counts.
+    pub fn note_first_contact(&mut self, centre: &Vec3, radius: f64, normal_force_on_target: &Vec3) {
+        if self.contact_start.is_some() || normal_force_on_target.norm() == 0.0 {
+            return;
+        }
+        let n = normal_force_on_target.normalize();
+        self.first_contact_point = centre + n * radius;
+        let v = self.v_in.norm();
+        if v > 0.0 {
+            self.local_angle_deg = (self.v_in.dot(&n) / v).clamp(-1.0, 1.0).asin().to_degrees();
+        }
     }
 
     /// Contact duration (s), 0 when the sphere never touched.

@@ -1,6 +1,7 @@
 //! Rigid (or elastic) spherical erodents and their contact with the target (method.md §5).
 //!
-//! The sphere is a rigid body: `m_s v̇_s = −Σᵢ fᵢ + m_s g`, `I_s ω̇_s = −Σᵢ (x_c,i − x_s) × fᵢ`,
+//! The sphere translates, `m_s v̇_s = −Σᵢ fᵢ + m_s g` (the reference study's equation of motion),
+//! and with [`ContactParams::rotation`] also spins, `I_s ω̇_s = −Σᵢ (x_c,i − x_s) × fᵢ`,
 //! `I_s = ⅖ m_s R_s²`. Each target particle within reach feels a Hertz-based penalty
 //! ([`hertz`]) plus regularised Coulomb friction ([`friction`]); the sphere gets the opposite
 //! forces summed in ascending particle order, so momentum balances exactly and results do not
@@ -56,6 +57,11 @@ pub struct ContactParams {
     pub effective_modulus: f64,
     /// Coulomb coefficient μ (–).
     pub friction: f64,
-    /// Slip velocity below which friction is regularised, f_t = μ f_n tanh(|v_t|/v_ε) (m/s).
-    pub slip_regularisation: f64,
+    /// Ratio k_t/(dfₙ/dδ) of the tangential spring of the stick regime to the Hertz tangent
+    /// stiffness (–): Mindlin's `2(1 − ν)/(2 − ν)` of the target ([`friction`]).
+    pub tangential_stiffness_ratio: f64,
+    /// `true`: the sphere is a rigid body that also spins (`I_s ω̇_s = −Σ (x_c − x_s) × f`);
+    /// `false`: it only translates, as in the reference study's equation of motion
+    /// `m dC/dt = mg + f_c` (ω_s stays 0).
+    pub rotation: bool,
 }

@@ -1,8 +1,8 @@
 //! `checkpoint.h5`: the full solver state for `--resume`, written atomically.
 //!
-//! # Layout (format `fvpm-checkpoint`, version 1)
+//! # Layout (format `fvpm-checkpoint`, version 2)
 //!
-//! Root attributes `format = "fvpm-checkpoint"` (variable-length UTF-8) and `version = 1`
+//! Root attributes `format = "fvpm-checkpoint"` (variable-length UTF-8) and `version = 2`
 //! (i64), then one dataset per [`Particles`] field, `n` rows each, stored with the field's own
 //! type so every `f64` keeps its exact bit pattern:
 //!
@@ -11,11 +11,14 @@
 //! | `particles/id` | n | u64 | `id` |
 //! | `particles/level` | n | u8 | `level` |
 //! | `particles/position`, `particles/velocity` | n × 3 | f64 | `Vec3` x, y, z |
-//! | `particles/spacing`, `support_radius`, `volume`, `mass`, `density`, `pressure`, `damping` | n | f64 | same name |
+//! | `particles/spacing`, `support_radius`, `volume`, `mass`, `void_volume`, `density`, `pressure`, `damping` | n | f64 | same name |
 //! | `particles/stress_dev` | n × 6 | f64 | `SymTensor3` xx, yy, zz, xy, yz, xz |
 //! | `particles/plastic` | n × 5 | f64 | `PlasticState` eqps, eqps_rate, damage, plastic_work, peak_von_mises |
 //! | `particles/fixed` | n | u8 | `fixed` (0/1) |
 //! | `state_json` | scalar | variable-length UTF-8 | the rest of the run's state, JSON from the caller |
+//!
+//! Version 2 added `void_volume` and books as eroded the whole mass of removed particles;
+//! version 1 checkpoints (eroded mass as ρ × lost domain volume) are refused, not converted.
 //!
 //! The file is built as `<path>.tmp-<pid>`, `fsync`ed and renamed onto `path`
 //! ([`super::atomic`]), so `checkpoint.h5` is always either the previous or the new complete
@@ -34,7 +37,7 @@ use std::path::Path;
 /// Value of the root `format` attribute.
 pub const CHECKPOINT_FORMAT: &str = "fvpm-checkpoint";
 /// Layout version written, and the only one read.
-pub const CHECKPOINT_VERSION: i64 = 1;
+pub const CHECKPOINT_VERSION: i64 = 2;
 
 /// Why a checkpoint could not be written or read. Every variant names the file; `Display` is
 /// `path: reason`.
@@ -133,6 +136,7 @@ pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) ->
         ("support_radius", particles.support_radius.len()),
         ("volume", particles.volume.len()),
         ("mass", particles.mass.len()),
+        ("void_volume", particles.void_volume.len()),
         ("density", particles.density.len()),
         ("pressure", particles.pressure.len()),
         ("stress_dev", particles.stress_dev.len()),
@@ -164,6 +168,7 @@ pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) ->
         write_1d(&g, "support_radius", &particles.support_radius)?;
         write_1d(&g, "volume", &particles.volume)?;
         write_1d(&g, "mass", &particles.mass)?;
+        write_1d(&g, "void_volume", &particles.void_volume)?;
         write_1d(&g, "density", &particles.density)?;
         write_1d(&g, "pressure", &particles.pressure)?;
         let s: Vec<[f64; 6]> = particles.stress_dev.iter().map(|t| t.0).collect();
@@ -222,6 +227,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
         support_radius: r.column(&g, "support_radius", n)?,
         volume: r.column(&g, "volume", n)?,
         mass: r.column(&g, "mass", n)?,
+        void_volume: r.column(&g, "void_volume", n)?,
         density: r.column(&g, "density", n)?,
         pressure: r.column(&g, "pressure", n)?,
         stress_dev: r.rows::<6>(&g, "stress_dev", Some(n))?.into_iter().map(SymTensor3).collect(),
@@ -342,6 +348,7 @@ mod tests {
             p.velocity[i] = Vec3::new(rng.random(), -0.0, 5e-324);
             p.volume[i] = rng.random();
             p.mass[i] = rng.random();
+            p.void_volume[i] = -rng.random::<f64>() * 1e-20;
             p.density[i] = 4430.0 * (1.0 + rng.random::<f64>());
             p.pressure[i] = f64::from_bits(0x7ff8_0000_dead_beef); // NaN with a payload
             p.stress_dev[i] = SymTensor3(std::array::from_fn(|_| rng.random::<f64>() * 1e9));
@@ -364,7 +371,9 @@ mod tests {
         for v in p.position.iter().chain(&p.velocity) {
             b.extend(v.iter().map(|c| c.to_bits()));
         }
-        for f in [&p.spacing, &p.support_radius, &p.volume, &p.mass, &p.density, &p.pressure, &p.damping] {
+        for f in
+            [&p.spacing, &p.support_radius, &p.volume, &p.mass, &p.void_volume, &p.density, &p.pressure, &p.damping]
+        {
             b.extend(f.iter().map(|c| c.to_bits()));
         }
         for s in &p.stress_dev {
@@ -451,11 +460,11 @@ mod tests {
             let f = File::open_rw(&path).unwrap();
             let fmt: VarLenUnicode = CHECKPOINT_FORMAT.parse().unwrap();
             f.new_attr::<VarLenUnicode>().create("format").unwrap().write_scalar(&fmt).unwrap();
-            f.new_attr::<i64>().create("version").unwrap().write_scalar(&2i64).unwrap();
+            f.new_attr::<i64>().create("version").unwrap().write_scalar(&1i64).unwrap();
         }
         let e = read_checkpoint(&path).expect_err("must fail");
         assert!(matches!(e, CheckpointError::Version { .. }), "{e}");
-        assert!(e.to_string().contains("version 2"), "{e}");
+        assert!(e.to_string().contains("version 1"), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
 

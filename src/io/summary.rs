@@ -37,7 +37,7 @@ pub enum RunStatus {
 }
 
 /// One impact of the erodent on the target (one row of `impacts.csv`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ImpactRecord {
     /// Impact number, from 0.
     pub index: usize,
@@ -81,6 +81,28 @@ pub struct ImpactRecord {
     /// penalty factor it is a small fraction of `max_penetration_m`.
     #[serde(default)]
     pub max_penalty_overlap_m: f64,
+    /// Diagnostic, not the eroded mass: ρ times the domain volume the removals of this impact
+    /// uncovered (kg), the book fvpm used before the removed-mass convention.
+    #[serde(default)]
+    pub lost_domain_mass_kg: f64,
+    /// Cumulative [`ImpactRecord::lost_domain_mass_kg`] (kg).
+    #[serde(default)]
+    pub cumulative_lost_domain_mass_kg: f64,
+    /// Where the erodent first touched the target (m): the sphere surface point along the
+    /// normal-force-weighted contact normal of the first contact step; zeros without contact.
+    #[serde(default)]
+    pub contact_point_m: [f64; 3],
+    /// Local impact angle at the first contact, from the local surface (degrees, 90 = normal):
+    /// `asin(v̂_in · n̂)`, n̂ the contact normal there; 0 without contact.
+    #[serde(default)]
+    pub local_angle_deg: f64,
+    /// Mean von Mises stress in the failure step of the particles removed by damage in this
+    /// impact (Pa); `None` when none failed.
+    #[serde(rename = "mean_stress_at_failure_Pa", default)]
+    pub mean_stress_at_failure_pa: Option<f64>,
+    /// Magnitude of the net friction impulse on the erodent, |∫ f_friction dt| (N s).
+    #[serde(rename = "friction_impulse_N_s", default)]
+    pub friction_impulse_n_s: f64,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -106,8 +128,11 @@ pub struct Summary {
     pub target_mass_kg: f64,
     /// Erodent mass delivered so far (kg).
     pub erodent_mass_kg: f64,
-    /// Target mass removed so far (kg).
+    /// Target mass removed so far (kg): the sum of the removed particles' masses.
     pub eroded_mass_kg: f64,
+    /// Diagnostic, not the eroded mass: ρ times the domain volume the removals uncovered (kg).
+    #[serde(default)]
+    pub lost_domain_mass_kg: f64,
     /// Steady erosion rate: slope of cumulative eroded vs erodent mass over the steady part
     /// (mg/g).
     pub erosion_rate_mg_per_g: f64,
@@ -125,6 +150,9 @@ pub struct Summary {
     pub mean_ultimate_stress_pa: Option<f64>,
     /// Mean equivalent plastic strain at removal over all removed particles (–).
     pub mean_failure_plastic_strain: Option<f64>,
+    /// Mean von Mises stress in the failure step over all particles removed by damage (Pa).
+    #[serde(rename = "mean_stress_at_failure_Pa", default)]
+    pub mean_stress_at_failure_pa: Option<f64>,
     /// Solver time steps taken.
     pub steps: u64,
     /// Wall-clock time of the run (s).
@@ -181,9 +209,15 @@ pub fn impacts_csv_header() -> Vec<String> {
         "max_penalty_overlap_m",
         "cumulative_erodent_mass_kg",
         "cumulative_eroded_mass_kg",
+        "lost_domain_mass_kg",
+        "cumulative_lost_domain_mass_kg",
     ] {
         h.push(n.to_string());
     }
+    vec3(&mut h, "contact_point_m");
+    h.push("local_angle_deg".to_string());
+    h.push("mean_stress_at_failure_Pa".to_string());
+    h.push("friction_impulse_N_s".to_string());
     h
 }
 
@@ -223,6 +257,12 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         fields.push(format_f64(r.max_penalty_overlap_m));
         fields.push(format_f64(r.cumulative_erodent_mass_kg));
         fields.push(format_f64(r.cumulative_eroded_mass_kg));
+        fields.push(format_f64(r.lost_domain_mass_kg));
+        fields.push(format_f64(r.cumulative_lost_domain_mass_kg));
+        fields.extend(r.contact_point_m.iter().map(|c| format_f64(*c)));
+        fields.push(format_f64(r.local_angle_deg));
+        fields.push(r.mean_stress_at_failure_pa.map(format_f64).unwrap_or_default());
+        fields.push(format_f64(r.friction_impulse_n_s));
         let _ = writeln!(s, "{}", fields.join(","));
     }
     s
@@ -283,6 +323,12 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             max_penalty_overlap_m: num(22)?,
             cumulative_erodent_mass_kg: num(23)?,
             cumulative_eroded_mass_kg: num(24)?,
+            lost_domain_mass_kg: num(25)?,
+            cumulative_lost_domain_mass_kg: num(26)?,
+            contact_point_m: v3(27)?,
+            local_angle_deg: num(30)?,
+            mean_stress_at_failure_pa: opt(31)?,
+            friction_impulse_n_s: num(32)?,
         });
     }
     Ok(out)
@@ -333,6 +379,12 @@ mod tests {
                     cumulative_erodent_mass_kg: cum_e,
                     cumulative_eroded_mass_kg: cum_t,
                     max_penalty_overlap_m: 1e-8 * r(),
+                    lost_domain_mass_kg: 0.2 * m_t,
+                    cumulative_lost_domain_mass_kg: 0.2 * cum_t,
+                    contact_point_m: [1e-5 * r(), -1e-6 * r(), -1e-7 * r()],
+                    local_angle_deg: 45.0 + r(),
+                    mean_stress_at_failure_pa: failed.then(|| 1.0e9 * r()),
+                    friction_impulse_n_s: 1e-8 * r(),
                 }
             })
             .collect()
@@ -352,6 +404,7 @@ mod tests {
             target_mass_kg: 1.0e-3 - last.as_ref().map_or(0.0, |l| l.cumulative_eroded_mass_kg),
             erodent_mass_kg: last.as_ref().map_or(0.0, |l| l.cumulative_erodent_mass_kg),
             eroded_mass_kg: last.as_ref().map_or(0.0, |l| l.cumulative_eroded_mass_kg),
+            lost_domain_mass_kg: last.as_ref().map_or(0.0, |l| l.cumulative_lost_domain_mass_kg),
             erosion_rate_mg_per_g: 0.12,
             erosion_rate_ci95_mg_per_g: 0.01,
             steady: false,
@@ -359,6 +412,7 @@ mod tests {
             mean_plastic_work_density_at_failure_j_per_m3: None,
             mean_ultimate_stress_pa: Some(1.2e9),
             mean_failure_plastic_strain: None,
+            mean_stress_at_failure_pa: None,
             steps: 1_000_000,
             wall_time_s: 12.5,
             particle_steps_per_s: 3.3e6,
@@ -472,7 +526,11 @@ mod tests {
         assert_eq!(h[0], "index");
         assert_eq!(&h[1..4], ["point_m_x", "point_m_y", "point_m_z"]);
         assert!(h.contains(&"max_normal_force_N".to_string()));
-        assert_eq!(h.last().map(String::as_str), Some("cumulative_eroded_mass_kg"));
+        assert!(h.contains(&"cumulative_eroded_mass_kg".to_string()));
+        // Columns added later come after the older ones, so readers by position keep working.
+        let pos = |n: &str| h.iter().position(|c| c == n).unwrap();
+        assert!(pos("cumulative_eroded_mass_kg") < pos("lost_domain_mass_kg"));
+        assert_eq!(h.last().map(String::as_str), Some("friction_impulse_N_s"));
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {
@@ -482,7 +540,8 @@ mod tests {
                 assert!(h.contains(k), "column {k} missing");
             }
         }
-        assert_eq!(v.as_object().unwrap().len() + 2 * 4, h.len(), "no extra columns");
+        // Five 3-vectors (point, v_in, v_out, spin, contact point): two extra columns each.
+        assert_eq!(v.as_object().unwrap().len() + 2 * 5, h.len(), "no extra columns");
     }
 
     #[test]

@@ -46,7 +46,14 @@ pub struct Particles {
     pub volume: Vec<f64>,
     /// Mass mᵢ = ρ₀ Vᵢ(0) (kg), constant in the Lagrangian scheme.
     pub mass: Vec<f64>,
-    /// Density ρᵢ = mᵢ / Vᵢ (kg/m³).
+    /// Void volume V̂ᵢ (m³): the part of the geometric volume Vᵢ that holds no material of
+    /// particle i. When a neighbour is removed, Vᵢ jumps up by its share of the hole; when the
+    /// exact geometry is re-evaluated, Vᵢ jumps by the amortisation drift. Both jumps are added
+    /// here, so `ρᵢ = mᵢ/(Vᵢ − V̂ᵢ)` and the mass stay as they were (no pressure jump, no mass
+    /// handed over). 0 for an intact target.
+    #[serde(default)]
+    pub void_volume: Vec<f64>,
+    /// Density ρᵢ = mᵢ / (Vᵢ − V̂ᵢ) (kg/m³).
     pub density: Vec<f64>,
     /// Pressure p = a²(ρ − ρ₀) (Pa, positive in compression).
     pub pressure: Vec<f64>,
@@ -76,6 +83,12 @@ impl Particles {
         self.mass.iter().sum()
     }
 
+    /// Material volume Vᵢ − V̂ᵢ of particle `i` (m³): the volume its mass fills.
+    #[inline]
+    pub fn material_volume(&self, i: usize) -> f64 {
+        self.volume[i] - self.void_volume[i]
+    }
+
     /// Total linear momentum Σ mᵢ uᵢ (kg m/s), summed in index order.
     pub fn total_momentum(&self) -> Vec3 {
         self.mass.iter().zip(&self.velocity).fold(Vec3::zeros(), |acc, (m, v)| acc + v * *m)
@@ -91,6 +104,7 @@ impl Particles {
         self.support_radius.push(h);
         self.volume.push(0.0);
         self.mass.push(0.0);
+        self.void_volume.push(0.0);
         self.density.push(0.0);
         self.pressure.push(0.0);
         self.stress_dev.push(SymTensor3::ZERO);
@@ -119,6 +133,7 @@ impl Particles {
         r(&mut self.support_radius, keep);
         r(&mut self.volume, keep);
         r(&mut self.mass, keep);
+        r(&mut self.void_volume, keep);
         r(&mut self.density, keep);
         r(&mut self.pressure, keep);
         r(&mut self.stress_dev, keep);

@@ -70,6 +70,7 @@ impl Particles {
         p(&mut self.plastic, order);
         p(&mut self.fixed, order);
         p(&mut self.damping, order);
+        p(&mut self.void_volume, order);
     }
 }
 

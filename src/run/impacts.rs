@@ -118,6 +118,22 @@ pub fn energy_gain(sp: &RigidSphere, rec: &ImpactRecorder, gravity: f64, impact:
     })
 }
 
+/// How long the target's kinetic energy must stay below the relaxation threshold before the
+/// relaxation ends (s): `π/c`, with `c = 2ω₁` the relaxation damping of
+/// [`super::setup::relaxation_damping`] (ω₁ the block's lowest thickness mode). Mass-proportional
+/// damping leaves modes below c/2 overdamped (no zero of their kinetic energy), so only modes
+/// above ω₁ can pass a node of zero kinetic energy, twice per period; `π/c` is half the period
+/// of the mode at 2ω₁, and a quiet spell that long is no node of the modes that carry the
+/// residual energy (measured: the kinetic energy falls monotonically below 10⁻³ of the incoming
+/// energy, BENCHMARKS.md).
+pub fn quiet_window(relaxation_damping: f64) -> f64 {
+    if relaxation_damping > 0.0 {
+        std::f64::consts::PI / relaxation_damping
+    } else {
+        0.0
+    }
+}
+
 fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     (n > 0).then(|| s / n as f64)
@@ -158,6 +174,12 @@ pub fn impact_record(
         cumulative_erodent_mass_kg: cum_erodent,
         cumulative_eroded_mass_kg: w.eroded_mass,
         max_penalty_overlap_m: rec.max_penalty_overlap,
+        lost_domain_mass_kg: w.lost_domain_mass - cur.lost_domain_before,
+        cumulative_lost_domain_mass_kg: w.lost_domain_mass,
+        contact_point_m: [rec.first_contact_point.x, rec.first_contact_point.y, rec.first_contact_point.z],
+        local_angle_deg: rec.local_angle_deg,
+        mean_stress_at_failure_pa: mean(dmg().map(|f| f.stress_at_failure)),
+        friction_impulse_n_s: rec.tangential_impulse_vec.norm(),
     }
 }
 

@@ -3,9 +3,11 @@
 //!
 //! Each impact: place the sphere on its flight line clear of all material (seeded impact
 //! point), step until contact is over and the sphere moves away on a path that meets no more
-//! material (or `numerics.max_impact_time`), then a damped relaxation phase of
-//! `numerics.relaxation_time` removes residual vibration while keeping residual stress,
-//! plastic strain and damage. After every impact `summary.json` and `impacts.csv` are
+//! material (or `numerics.max_impact_time`), then a damped relaxation phase removes residual
+//! vibration while keeping residual stress, plastic strain and damage: it ends once the
+//! target's kinetic energy has stayed below `numerics.relaxation_energy_fraction` of the
+//! erodent's incoming energy for [`impacts::quiet_window`], at the latest after
+//! `numerics.relaxation_time`. After every impact `summary.json` and `impacts.csv` are
 //! rewritten and `checkpoint.h5` is written atomically; a SIGINT/SIGTERM stops at the next
 //! step boundary with a checkpoint, so `--resume` continues bitwise where the run stopped.
 
@@ -36,10 +38,15 @@ use std::time::Instant;
 pub enum Phase {
     /// The sphere is in flight or in contact.
     Impact,
-    /// Damped relaxation after the sphere has left, until the given time (s).
+    /// Damped relaxation after the sphere has left: until the target is quiet (kinetic energy
+    /// below `numerics.relaxation_energy_fraction` of the erodent's incoming energy for
+    /// [`impacts::quiet_window`]) or at the latest until the given time (s).
     Relax {
-        /// End of the relaxation phase (s).
+        /// Latest end of the relaxation phase (s): `numerics.relaxation_time` after the sphere left.
         until: f64,
+        /// Time since which the target has been quiet without a break (s), if it is.
+        #[serde(default)]
+        quiet_since: Option<f64>,
     },
 }
 
@@ -62,6 +69,9 @@ pub struct ImpactProgress {
     pub spin_out: Vec3,
     /// Eroded mass before the impact (kg).
     pub eroded_before: f64,
+    /// Lost-domain diagnostic before the impact (kg).
+    #[serde(default)]
+    pub lost_domain_before: f64,
     /// Failure records before the impact.
     pub failures_before: usize,
 }
@@ -278,6 +288,7 @@ impl Simulation {
         sphere.velocity = dir * e.velocity;
         let recorder = ImpactRecorder::new(sphere.velocity, surface);
         w.sphere = Some(sphere);
+        w.friction_springs.clear();
         w.sphere_force = Vec3::zeros();
         w.sphere_torque = Vec3::zeros();
         self.solver.params.global_damping = 0.0;
@@ -290,6 +301,7 @@ impl Simulation {
             v_out: Vec3::zeros(),
             spin_out: Vec3::zeros(),
             eroded_before: w.eroded_mass,
+            lost_domain_before: w.lost_domain_mass,
             failures_before: w.failures.len(),
         });
     }
@@ -303,6 +315,9 @@ impl Simulation {
             Phase::Impact => {
                 let Some(sp) = w.sphere.as_ref() else { return false };
                 let z_low = sp.position.z - sp.radius;
+                if info.contacts > 0 {
+                    cur.recorder.note_first_contact(&sp.position, sp.radius, &info.normal_force_on_target);
+                }
                 cur.recorder.record(
                     w.time,
                     info.dt,
@@ -325,15 +340,25 @@ impl Simulation {
                     cur.v_out = sp.velocity;
                     cur.spin_out = sp.angular_velocity;
                     w.sphere = None;
+                    w.friction_springs.clear();
                     w.sphere_force = Vec3::zeros();
                     w.sphere_torque = Vec3::zeros();
                     self.solver.params.global_damping = self.relax_damping;
-                    cur.phase = Phase::Relax { until: w.time + numerics.relaxation_time };
+                    cur.phase = Phase::Relax { until: w.time + numerics.relaxation_time, quiet_since: None };
                 }
                 false
             }
-            Phase::Relax { until } => {
-                if w.time < until {
+            Phase::Relax { until, quiet_since } => {
+                let fraction = numerics.relaxation_energy_fraction;
+                let mut settled = false;
+                if fraction > 0.0 {
+                    let e_in = 0.5 * self.case.erodent_mass() * self.case.erodent.velocity.powi(2);
+                    let quiet = Solver::kinetic_energy(w) <= fraction * e_in;
+                    let since = if quiet { Some(quiet_since.unwrap_or(w.time)) } else { None };
+                    settled = since.is_some_and(|t0| w.time - t0 >= impacts::quiet_window(self.relax_damping));
+                    cur.phase = Phase::Relax { until, quiet_since: since };
+                }
+                if w.time < until && !settled {
                     return false;
                 }
                 self.solver.params.global_damping = 0.0;
@@ -347,7 +372,8 @@ impl Simulation {
 
     /// Rebuilds the solver from the world alone, exactly as `--resume` does from the checkpoint
     /// about to be written: fresh neighbour lists, exact geometry and volumes at the current
-    /// positions, amortisation state from scratch (the domain radius is kept). The solver's history
+    /// positions (their jumps folded into the void volumes, so no pressure jumps), amortisation
+    /// state from scratch (the domain radius is kept). The solver's history
     /// (geometry amortisation references, neighbour build positions) is not in the checkpoint,
     /// so without this a run resumed from an impact-boundary checkpoint would continue from
     /// other geometry than the uninterrupted run and differ in the last bits.
@@ -357,7 +383,11 @@ impl Simulation {
         let domain_radius = s.domain_radius;
         let times = s.times;
         let (evaluated, offered) = s.geometry_evaluation_counts();
+        let amortised_volume = self.state.world.particles.volume.clone();
         self.solver = Solver::new(params, material, contact, &mut self.state.world);
+        // The exact volumes differ from the amortised ones by the drift of the impact; the jump
+        // goes into the void volumes, so densities and pressures carry over unchanged.
+        crate::solver::removal::fold_volume_jumps(&mut self.state.world.particles, &amortised_volume);
         // The allowed domain stays the one of the initial target (setup::prepare does the same).
         self.solver.domain_radius = domain_radius;
         // Diagnostics accumulate over the run (the rebuild's own evaluation is not counted).
@@ -422,6 +452,7 @@ pub fn build_summary(
         target_mass_kg: w.particles.total_mass(),
         erodent_mass_kg: sim.state.impacts.last().map(|r| r.cumulative_erodent_mass_kg).unwrap_or(0.0),
         eroded_mass_kg: w.eroded_mass,
+        lost_domain_mass_kg: w.lost_domain_mass,
         erosion_rate_mg_per_g: finite(steady::kg_per_kg_to_mg_per_g(est.rate)),
         erosion_rate_ci95_mg_per_g: finite(steady::kg_per_kg_to_mg_per_g(est.ci95)),
         steady: est.steady,
@@ -429,6 +460,7 @@ pub fn build_summary(
         mean_plastic_work_density_at_failure_j_per_m3: mean(damage_failures().map(|f| f.plastic_work_density)),
         mean_ultimate_stress_pa: mean(damage_failures().map(|f| f.ultimate_stress)),
         mean_failure_plastic_strain: mean(damage_failures().map(|f| f.failure_strain)),
+        mean_stress_at_failure_pa: mean(damage_failures().map(|f| f.stress_at_failure)),
         steps: w.steps,
         wall_time_s: total_wall,
         particle_steps_per_s: if wall > 0.0 { particle_steps / wall } else { 0.0 },

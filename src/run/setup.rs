@@ -4,7 +4,7 @@
 
 use super::{fresh_state, impacts, OutputFiles, RunState, Simulation};
 use crate::case::ResolvedCase;
-use crate::contact::{hertz, ContactParams};
+use crate::contact::{friction, hertz, ContactParams};
 use crate::error::{FvpmError, InputError};
 use crate::material::{library, Material, ModelName};
 use crate::particles::lattice::TargetSpec;
@@ -82,6 +82,7 @@ pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
     };
     SolverParams {
         cfl: case.numerics.cfl,
+        contact_cfl: case.numerics.contact_cfl,
         boundary_damping: boundary,
         geometry_tolerance: case.numerics.geometry_tolerance,
         curvature_clip: case.numerics.stress_reconstruction,
@@ -101,8 +102,8 @@ pub fn relaxation_damping(case: &ResolvedCase, mat: &Material) -> f64 {
     2.0 * std::f64::consts::PI * mat.longitudinal_wave_speed() / (2.0 * depth)
 }
 
-/// Contact parameters: E* from the target and the erodent (rigid: 1/E_s = 0); friction
-/// regularised below 10⁻³ of the impact speed.
+/// Contact parameters: E* from the target and the erodent (rigid: 1/E_s = 0); the stick
+/// spring from Mindlin's ratio of the target's ν; spin as the case says.
 pub fn contact_params(case: &ResolvedCase, mat: &Material) -> ContactParams {
     let e = &case.erodent;
     let erodent = if e.rigid { None } else { Some((e.youngs_modulus, e.poisson_ratio)) };
@@ -110,7 +111,8 @@ pub fn contact_params(case: &ResolvedCase, mat: &Material) -> ContactParams {
         penalty_factor: case.numerics.penalty_factor,
         effective_modulus: hertz::effective_modulus(mat.elastic.youngs_modulus, mat.elastic.poisson_ratio, erodent),
         friction: e.friction,
-        slip_regularisation: 1e-3 * e.velocity,
+        tangential_stiffness_ratio: friction::mindlin_stiffness_ratio(mat.elastic.poisson_ratio),
+        rotation: e.rotation,
     }
 }
 

@@ -172,7 +172,7 @@ pub fn remap_upwind(
     let n = p.len();
     let energy = |p: &Particles, i: usize| {
         0.5 * p.mass[i] * p.velocity[i].norm_squared()
-            + p.volume[i] * p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * shear_modulus)
+            + p.material_volume(i) * p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * shear_modulus)
     };
     let before = crate::par::chunked_sum(n, |i| energy(p, i));
     scratch.mass.resize(n, 0.0);

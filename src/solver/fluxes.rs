@@ -158,7 +158,8 @@ fn limited(raw: f64, rec: f64) -> f64 {
 }
 
 /// Pass A: pair force and the power of its non-adjoint parts for every slot whose neighbour
-/// index is larger: `pair_power[s] = [−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W). `s_corr` is
+/// index is larger: `pair_power[s] = [−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W); the other
+/// slots get zero power, so `Σ_s pair_power[s]` is the power of every pair once. `s_corr` is
 /// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair).
 pub fn pair_forces_into(
     inp: &FluxInput<'_>,
@@ -183,6 +184,10 @@ pub fn pair_forces_into(
         for s in nb.range(i) {
             let j = nb.index[s] as usize;
             if j < i {
+                // The pair is booked in j's row; a lower slot must not keep the power of
+                // another pair from before the neighbour list was rewritten.
+                // SAFETY: slot s belongs to particle i's row only.
+                unsafe { pp.write(s, [0.0; 2]) };
                 continue;
             }
             let g_ij = geom.gamma_on[nb.mirror[s] as usize];

@@ -64,6 +64,12 @@ pub struct SolverParams {
     /// ALE particle shifting where the neighbourhood has distorted since the solver was built
     /// ([`ale`]). Default off (`shift = 0`; threshold 0.02 Δx).
     pub ale: ale::AleParams,
+    /// Two particles are connected (for the detection of detached fragments, [`removal`]) when
+    /// their interface area |βᵢⱼ| is at least this fraction of the face area min(Δxᵢ, Δxⱼ)².
+    /// Default 0.07: on a cubic lattice at κ = 1.05 the face, edge and corner pairs have
+    /// |βᵢⱼ| ≥ 0.087 Δx² and the (2,0,0) pairs, whose supports overlap by a 0.1Δx sliver,
+    /// 0.030–0.057 Δx², so a particle held only by such slivers is detached.
+    pub connection_area_fraction: f64,
 }
 
 impl Default for SolverParams {
@@ -81,6 +87,7 @@ impl Default for SolverParams {
             geometry_tolerance: 0.0,
             velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
             ale: ale::AleParams { shift: 0.0, distortion: 0.02 },
+            connection_area_fraction: 0.07,
         }
     }
 }
@@ -102,7 +109,7 @@ pub struct EnergyBook {
     pub contact_work: f64,
     /// Work of gravity on the target.
     pub gravity_work: f64,
-    /// Kinetic + elastic energy of removed particles.
+    /// Kinetic + elastic energy of removed particles, `½mu² + (V − V̂)(s:s/4G + p²/2K)`.
     pub removed: f64,
     /// Kinetic + deviatoric elastic energy removed by the upwind remap of ALE shifting.
     #[serde(default)]
@@ -118,8 +125,11 @@ pub struct FailureRecord {
     pub eroded_mass: f64,
     /// Plastic work density at failure (J/m³).
     pub plastic_work_density: f64,
-    /// Peak von Mises stress seen by the particle (Pa).
+    /// Peak von Mises stress over the particle's history (Pa).
     pub ultimate_stress: f64,
+    /// Von Mises stress in the step the particle failed (Pa).
+    #[serde(default)]
+    pub stress_at_failure: f64,
     /// Equivalent plastic strain at failure (–).
     pub failure_strain: f64,
     /// `true` when removed as part of a detached fragment rather than by damage.
@@ -145,8 +155,13 @@ pub struct World {
     pub steps: u64,
     /// Mass of the target at the start (kg).
     pub initial_mass: f64,
-    /// Mass removed so far (kg).
+    /// Mass removed so far (kg): the sum of the removed particles' masses
+    /// ([`removal`]); `initial_mass = Σ mᵢ + eroded_mass` to round-off.
     pub eroded_mass: f64,
+    /// Diagnostic: ρ times the domain volume the removals uncovered (kg), the earlier erosion
+    /// book ([`removal`]); not the eroded mass.
+    #[serde(default)]
+    pub lost_domain_mass: f64,
     /// Momentum given to the fixed support so far, ∫ f_support dt (N s), accumulated with the
     /// same half-kicks as the particles so the balance closes to round-off.
     pub support_impulse: Vec3,
@@ -156,6 +171,10 @@ pub struct World {
     pub energy: EnergyBook,
     /// Removed particles, in removal order.
     pub failures: Vec<FailureRecord>,
+    /// Tangential friction springs ξ (m) of the particles in contact with the sphere, sorted by
+    /// particle id ([`crate::contact::friction`]).
+    #[serde(default)]
+    pub friction_springs: Vec<(ParticleId, Vec3)>,
 }
 
 /// Diagnostics of one step.
@@ -171,6 +190,9 @@ pub struct StepInfo {
     pub contact_force: Vec3,
     /// Friction part of the contact force on the sphere (N).
     pub friction_force: Vec3,
+    /// Sum of the normal contact forces on the target particles (N): its direction is the
+    /// force-weighted contact normal, pointing from the sphere into the target.
+    pub normal_force_on_target: Vec3,
     /// Particles removed at the end of the step.
     pub removed: u32,
     /// Whether the neighbour candidates were rebuilt.
@@ -260,6 +282,7 @@ pub struct Workspace {
     pair_power: Vec<[f64; 2]>,
     contact_list: Vec<u32>,
     contact_force: Vec<(u32, Vec3, Vec3)>,
+    springs: Vec<(ParticleId, Vec3)>,
     errors: Vec<Option<ConstitutiveError>>,
     plastic_inc: Vec<f64>,
     shift: Vec<Vec3>,
@@ -320,6 +343,8 @@ impl Solver {
     /// Builds a solver and initialises the target: exact volumes, `mᵢ = ρ₀Vᵢ`, `ρᵢ = ρ₀`
     /// (a world with `initial_mass > 0` is a resumed one and keeps its masses).
     pub fn new(params: SolverParams, material: Material, contact: ContactParams, world: &mut World) -> Self {
+        let n = world.particles.len();
+        world.particles.void_volume.resize(n, 0.0);
         let p = &world.particles;
         let dx_min = p.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
         let extent = p.position.iter().map(|x| x.norm()).fold(0.0, f64::max);
@@ -352,6 +377,7 @@ impl Solver {
         let p = &mut world.particles;
         for i in 0..p.len() {
             p.mass[i] = rho0 * p.volume[i];
+            p.void_volume[i] = 0.0;
             p.density[i] = rho0;
         }
         world.initial_mass = p.total_mass();
@@ -545,7 +571,9 @@ impl Solver {
             if let Some(sp) = world.sphere.as_mut() {
                 let g = self.params.gravity;
                 sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);
-                sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
+                if self.contact.rotation {
+                    sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
+                }
                 sp.position += sp.velocity * dt;
             }
         }
@@ -587,7 +615,7 @@ impl Solver {
         {
             let mat = &self.material;
             let grad = &self.ws.grad;
-            let Particles { mass, volume, density, pressure, stress_dev, plastic, .. } = p;
+            let Particles { mass, volume, void_volume, density, pressure, stress_dev, plastic, .. } = p;
             density
                 .par_iter_mut()
                 .zip(pressure.par_iter_mut())
@@ -597,7 +625,7 @@ impl Solver {
                 .zip(self.ws.plastic_inc.par_iter_mut())
                 .enumerate()
                 .for_each(|(i, (((((rho, pr), sd), pl), err), winc))| {
-                    *rho = mass[i] / volume[i];
+                    *rho = mass[i] / (volume[i] - void_volume[i]);
                     let l = grad[i];
                     let input = PointInput {
                         dt,
@@ -696,7 +724,9 @@ impl Solver {
             let h_max = p.support_radius.iter().cloned().fold(0.0, f64::max);
             self.neighbours.query_ball_into(&p.position, &sp.position, sp.radius + h_max, &mut self.ws.contact_list);
             self.ws.contact_force.clear();
+            self.ws.springs.clear();
             let cp = self.contact;
+            let old_springs = &world.friction_springs;
             for &iu in &self.ws.contact_list {
                 let i = iu as usize;
                 let rc = p.support_radius[i];
@@ -711,7 +741,24 @@ impl Solver {
                 let fnm = hertz::normal_force(cp.penalty_factor, cp.effective_modulus, rstar, delta);
                 let vc = sp.velocity + sp.angular_velocity.cross(&(nrm * sp.radius));
                 let slip = p.velocity[i] - vc;
-                let ft = friction::friction_force(cp.friction, cp.slip_regularisation, fnm, &nrm, &slip, p.mass[i], dt);
+                let id = p.id[i];
+                let mut spring = match old_springs.binary_search_by_key(&id, |s| s.0) {
+                    Ok(k) => old_springs[k].1,
+                    Err(_) => Vec3::zeros(),
+                };
+                let ft = friction::friction_force(
+                    cp.friction,
+                    cp.tangential_stiffness_ratio,
+                    fnm,
+                    delta,
+                    &nrm,
+                    &slip,
+                    dt,
+                    &mut spring,
+                );
+                if cp.friction > 0.0 {
+                    self.ws.springs.push((id, spring));
+                }
                 self.ws.contact_force.push((iu, nrm * fnm, ft));
                 info.max_overlap = info.max_overlap.max(delta);
             }
@@ -724,8 +771,12 @@ impl Solver {
                 world.sphere_force -= f;
                 world.sphere_torque -= lever.cross(&f);
                 info.friction_force -= ft;
+                info.normal_force_on_target += fnv;
                 world.energy.contact_work += f.dot(&p.velocity[i]) * dt;
             }
+            // Springs of the particles in contact now, sorted by id for the next step's lookup.
+            self.ws.springs.sort_unstable_by_key(|s| s.0);
+            std::mem::swap(&mut world.friction_springs, &mut self.ws.springs);
             info.contacts = self.ws.contact_force.len() as u32;
             info.contact_force = world.sphere_force;
         }
@@ -751,7 +802,9 @@ impl Solver {
         }
         if let Some(sp) = world.sphere.as_mut() {
             sp.velocity += (world.sphere_force / sp.mass + g) * (0.5 * dt);
-            sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
+            if self.contact.rotation {
+                sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
+            }
         }
         world.time = time;
         world.steps += 1;
@@ -761,6 +814,20 @@ impl Solver {
         info.removed = removal::remove_failed(self, world)? as u32;
         lap(&mut self.times.removal);
         Ok(info)
+    }
+
+    /// Keeps the ALE reference offsets of the particles with `keep[i]` (after a removal).
+    pub(crate) fn retain_ale_reference(&mut self, keep: &[bool]) {
+        if self.ale_ref.len() == keep.len() {
+            let mut k = 0;
+            for (i, &kp) in keep.iter().enumerate() {
+                if kp {
+                    self.ale_ref[k] = self.ale_ref[i];
+                    k += 1;
+                }
+            }
+            self.ale_ref.truncate(k);
+        }
     }
 
     /// ALE shift velocities δuᵢ into the workspace from the current geometry (zero when
@@ -833,12 +900,13 @@ impl Solver {
         crate::par::chunked_sum(p.len(), |i| 0.5 * p.mass[i] * p.velocity[i].norm_squared())
     }
 
-    /// Elastic energy Σ Vᵢ (s:s/4G + p²/2K) (J), fixed order.
+    /// Elastic energy Σ (Vᵢ − V̂ᵢ)(s:s/4G + p²/2K) over the material volumes (J), fixed order.
     pub fn elastic_energy(&self, world: &World) -> f64 {
         let p = &world.particles;
         let (g, k) = (self.material.shear_modulus(), self.material.bulk_modulus());
         crate::par::chunked_sum(p.len(), |i| {
-            p.volume[i] * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k))
+            p.material_volume(i)
+                * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k))
         })
     }
 }

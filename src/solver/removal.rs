@@ -1,15 +1,33 @@
 //! Removal of failed particles (damage ≥ 1) and of detached fragments (method.md §6.3).
 //!
-//! Removing a support hands part of its volume to its neighbours (the partition of unity is
-//! recomputed), which with `ρ = m/V` would be a sudden tension pulse. Option (b) of §6.3 is
-//! used: after the exact geometry of the new configuration is computed, every surviving
-//! particle whose volume changed keeps its density, `mⱼ ← mⱼ Vⱼ'/Vⱼ`, and that mass is taken
-//! from the removed particle. The eroded mass is `mᵢ − Σⱼ Δmⱼ`, so
-//! `remaining + eroded = initial` holds to round-off. Fragments no longer connected to the
-//! fixed base through the neighbour graph are removed and booked as eroded too.
+//! **What is eroded.** A removed particle takes its whole mass mᵢ with it: the eroded mass is
+//! the sum of the removed particles' masses (the study's "removed from the system"), and
+//! `remaining + eroded = initial` holds to round-off. Nothing is handed to the neighbours.
+//!
+//! **What the neighbours do.** Removing a support re-partitions the space it covered: the
+//! surviving neighbours' geometric volumes Vⱼ grow into the hole. With `ρ = m/V` that would be
+//! a sudden tension pulse (a 10 % volume jump is 10 GPa of tension). Instead each jump
+//! `Vⱼ' − Vⱼ` is added to the neighbour's void volume V̂ⱼ ([`crate::particles::Particles::void_volume`]):
+//! its material volume `Vⱼ − V̂ⱼ`, its density `ρⱼ = mⱼ/(Vⱼ − V̂ⱼ)`, pressure, mass and elastic
+//! energy `(Vⱼ − V̂ⱼ)(s:s/4G + p²/2K)` are unchanged by the removal, so the removal creates no
+//! energy (the removed particle's kinetic and elastic energy go to [`super::EnergyBook::removed`]).
+//! The neighbour's faces βⱼₖ and its free-surface vector are those of the new geometry, so the
+//! hole is a traction-free surface from the next step on. The same fold absorbs the drift of
+//! the amortised volumes of every other particle when the exact geometry is re-evaluated
+//! ([`fold_volume_jumps`]): geometry drift is neither erosion nor a pressure jump.
+//!
+//! **Diagnostic.** The earlier book, `ρ` times the domain volume the removal uncovered
+//! (`Σ ρᵢVᵢ` of the removed particles minus `Σ ρⱼ(Vⱼ' − Vⱼ)` over their surviving neighbours),
+//! is kept as [`super::World::lost_domain_mass`]; it is about 20 % of the removed mass for a
+//! surface particle and near 0 for an interior one.
+//!
+//! **Fragments.** Particles no longer connected to the fixed base are removed and booked as
+//! eroded too. Two particles are connected when their interface area |βᵢⱼ| is at least
+//! [`super::SolverParams::connection_area_fraction`] times the face area min(Δxᵢ, Δxⱼ)² of
+//! the finer of the two: a chip hanging by a sliver of support overlap is detached.
 
 use super::{FailureRecord, Solver, StepError, World};
-use crate::math::Vec3;
+use crate::particles::Particles;
 use std::collections::VecDeque;
 
 /// Removes failed particles and detached fragments; returns how many were removed.
@@ -28,99 +46,107 @@ pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, St
         }
         total += removed_here;
         compact(solver, world, &keep, fragment);
-        // Detached fragments: flood fill from the fixed base over the exact neighbour graph.
-        let p = &world.particles;
-        let nb = solver.neighbours.exact();
-        let mut reached = vec![false; p.len()];
-        let mut queue: VecDeque<usize> = (0..p.len()).filter(|&i| p.fixed[i]).collect();
-        for &i in &queue {
-            reached[i] = true;
-        }
-        while let Some(i) = queue.pop_front() {
-            for s in nb.range(i) {
-                let j = nb.index[s] as usize;
-                if !reached[j] {
-                    reached[j] = true;
-                    queue.push_back(j);
-                }
-            }
-        }
-        keep = reached;
-        fragment = true;
-        if p.fixed.iter().all(|f| !f) {
+        if world.particles.fixed.iter().all(|f| !f) {
             break; // no base to be connected to (free-body tests)
         }
+        keep = connected_to_base(solver, &world.particles);
+        fragment = true;
     }
     Ok(total)
 }
 
-/// Drops the particles with `!keep`, recomputes the geometry and moves mass as documented.
+/// Flood fill from the fixed base over the pairs whose interface area |βᵢⱼ| reaches
+/// `connection_area_fraction · min(Δxᵢ, Δxⱼ)²`; `true` for every particle reached.
+pub fn connected_to_base(solver: &Solver, p: &Particles) -> Vec<bool> {
+    let nb = solver.neighbours.exact();
+    let frac = solver.params.connection_area_fraction;
+    let mut reached = vec![false; p.len()];
+    let mut queue: VecDeque<usize> = (0..p.len()).filter(|&i| p.fixed[i]).collect();
+    for &i in &queue {
+        reached[i] = true;
+    }
+    while let Some(i) = queue.pop_front() {
+        for s in nb.range(i) {
+            let j = nb.index[s] as usize;
+            if reached[j] {
+                continue;
+            }
+            let dx = p.spacing[i].min(p.spacing[j]);
+            if solver.geometry.beta(nb, s).norm() >= frac * dx * dx {
+                reached[j] = true;
+                queue.push_back(j);
+            }
+        }
+    }
+    reached
+}
+
+/// Adds the jump `Vᵢ − Vᵢ^old` of every volume to the void volume V̂ᵢ, so the material volume
+/// `Vᵢ − V̂ᵢ` (hence ρᵢ and pᵢ) is what it was before the exact geometry was re-evaluated.
+pub fn fold_volume_jumps(p: &mut Particles, old_volume: &[f64]) {
+    for ((v_hat, v), v_old) in p.void_volume.iter_mut().zip(&p.volume).zip(old_volume) {
+        *v_hat += v - v_old;
+    }
+}
+
+/// Drops the particles with `!keep`, recomputes the exact geometry and folds the volume jumps
+/// of the survivors into their void volumes (module docs).
 #[allow(clippy::needless_range_loop)] // several SoA arrays are indexed together
 fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool) {
-    let old_volume: Vec<f64> = world.particles.volume.clone();
+    let (g, k) = (solver.material.shear_modulus(), solver.material.bulk_modulus());
     let p = &world.particles;
+    // Surviving neighbours of removed particles (for the lost-domain diagnostic).
+    let mut beside = vec![false; p.len()];
     let mut removed_mass = 0.0;
-    let mut first_record = world.failures.len();
-    for i in 0..p.len() {
-        if !keep[i] {
+    let mut removed_domain = 0.0;
+    {
+        let nb = solver.neighbours.exact();
+        for i in 0..p.len() {
+            if keep[i] {
+                continue;
+            }
+            for s in nb.range(i) {
+                let j = nb.index[s] as usize;
+                beside[j] = keep[j];
+            }
             let st = p.plastic[i];
             removed_mass += p.mass[i];
-            world.energy.removed += 0.5 * p.mass[i] * p.velocity[i].norm_squared();
+            removed_domain += p.density[i] * p.volume[i];
+            let elastic = p.material_volume(i)
+                * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k));
+            world.energy.removed += 0.5 * p.mass[i] * p.velocity[i].norm_squared() + elastic;
             world.failures.push(FailureRecord {
                 id: p.id[i],
                 eroded_mass: p.mass[i],
                 plastic_work_density: st.plastic_work,
                 ultimate_stress: st.peak_von_mises,
+                stress_at_failure: p.stress_dev[i].von_mises(),
                 failure_strain: st.eqps,
                 fragment,
             });
         }
     }
-    let mut kept_old_volume: Vec<f64> = Vec::with_capacity(p.len());
-    for i in 0..p.len() {
-        if keep[i] {
-            kept_old_volume.push(old_volume[i]);
-        }
-    }
+    let old_volume: Vec<f64> = (0..p.len()).filter(|&i| keep[i]).map(|i| p.volume[i]).collect();
+    let old_density: Vec<f64> = (0..p.len()).filter(|&i| keep[i]).map(|i| p.density[i]).collect();
+    let beside: Vec<bool> = (0..p.len()).filter(|&i| keep[i]).map(|i| beside[i]).collect();
     world.particles.retain(keep);
-    let mut acc_keep: Vec<Vec3> = Vec::with_capacity(world.particles.len());
-    for (i, a) in world.acceleration.iter().enumerate() {
-        if keep[i] {
-            acc_keep.push(*a);
-        }
-    }
-    world.acceleration = acc_keep;
+    let mut k_new = 0;
+    world.acceleration.retain(|_| {
+        k_new += 1;
+        keep[k_new - 1]
+    });
     solver.weights.truncate(world.particles.len());
     solver.neighbours.invalidate();
-    if solver.ale_ref.len() == keep.len() {
-        let mut k = 0;
-        for (i, &kp) in keep.iter().enumerate() {
-            if kp {
-                solver.ale_ref[k] = solver.ale_ref[i];
-                k += 1;
-            }
-        }
-        solver.ale_ref.truncate(k);
-    }
+    solver.retain_ale_reference(keep);
     solver.refresh_geometry(world);
     let p = &mut world.particles;
-    let mut gained = 0.0;
+    let mut handed = 0.0;
     for i in 0..p.len() {
-        if p.volume[i] != kept_old_volume[i] {
-            let m_new = p.mass[i] * p.volume[i] / kept_old_volume[i];
-            gained += m_new - p.mass[i];
-            p.mass[i] = m_new;
+        if beside[i] {
+            handed += old_density[i] * (p.volume[i] - old_volume[i]);
         }
     }
-    let eroded = removed_mass - gained;
-    world.eroded_mass += eroded;
-    // Spread the volume hand-over over the records of this compaction, by mass share.
-    let n_rec = world.failures.len() - first_record;
-    if n_rec > 0 && removed_mass > 0.0 {
-        let scale = eroded / removed_mass;
-        while first_record < world.failures.len() {
-            world.failures[first_record].eroded_mass *= scale;
-            first_record += 1;
-        }
-    }
+    fold_volume_jumps(p, &old_volume);
+    world.eroded_mass += removed_mass;
+    world.lost_domain_mass += removed_domain - handed;
 }

@@ -38,7 +38,8 @@ pub fn contact_for(mat: &Material, penalty: f64, mu: f64) -> ContactParams {
             None,
         ),
         friction: mu,
-        slip_regularisation: 0.01,
+        tangential_stiffness_ratio: fvpm::contact::friction::mindlin_stiffness_ratio(mat.elastic.poisson_ratio),
+        rotation: false,
     }
 }
 
