@@ -228,3 +228,30 @@ fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_a
     }
     assert!(worst <= 1e-9, "largest relative pressure change across the re-evaluation {worst:.3e}");
 }
+
+#[test]
+fn failures_at_the_johnson_cook_strain_floor_are_flagged() {
+    // Set C (D2 0.20, D3 1.5): ε_f ≤ 0 below η = −0.53; the floor is the material value.
+    let mat = ti64(ModelName::JohnsonCook, "[johnson-cook.damage]\nd2 = 0.20\nd3 = 1.5\nmin_failure_strain = 0.02\n");
+    let dx = 5.0e-6;
+    let mut p = block(6, 6, 4, dx);
+    fixed_bottom(&mut p, dx);
+    let (mut w, mut s) =
+        setup(p, mat, SolverParams::default(), contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
+    // Uniaxial deviator of von Mises 1 GPa: s = diag(2, −1, −1)/3 · 1 GPa.
+    let s_dev = SymTensor3([2.0e9 / 3.0, -1.0e9 / 3.0, -1.0e9 / 3.0, 0.0, 0.0, 0.0]);
+    let tension = nearest(&w.particles, Vec3::new(2.0 * dx, 2.0 * dx, 3.0 * dx));
+    let neutral = nearest(&w.particles, Vec3::new(4.0 * dx, 3.0 * dx, 3.0 * dx));
+    for (i, p) in [(tension, -6.0e8), (neutral, 0.0)] {
+        w.particles.stress_dev[i] = s_dev;
+        w.particles.pressure[i] = p; // η = p/σ_vm = −0.6 and 0
+        w.particles.plastic[i].damage = 1.0;
+    }
+    let id_tension = w.particles.id[tension];
+    removal::remove_failed(&mut s, &mut w).expect("removal");
+    assert_eq!(w.failures.len(), 2);
+    for f in &w.failures {
+        assert_eq!(f.at_strain_floor, f.id == id_tension, "particle {}: at floor {}", f.id, f.at_strain_floor);
+        assert!((f.stress_at_failure - 1.0e9).abs() < 1e-3, "stress at failure {:e}", f.stress_at_failure);
+    }
+}

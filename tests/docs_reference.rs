@@ -84,7 +84,8 @@ const MATERIAL_MEANINGS: &[(&str, &str)] = &[
     ("cowper-symonds.failure_strain", "Constant failure strain ε_f."),
     (
         "cowper-symonds.rate",
-        "Which strain rate drives the rate factor; `\"plastic\"` (ε̄̇ᵖ = Δε̄ᵖ/Δt) is the only value accepted.",
+        "Which strain rate drives the rate factor: `\"plastic\"` (ε̄̇ᵖ = Δε̄ᵖ/Δt) or `\"total\"` (√(⅔ ε̇':ε̇'), \
+         held fixed over the step; the yield surface then grows with the imposed rate).",
     ),
     ("johnson-cook.a", "Initial yield stress A of σ_y = (A + B ε̄ᵖⁿ)[1 + C ln max(ε̄̇ᵖ/ε̇₀, 1)] (no thermal softening)."),
     ("johnson-cook.b", "Hardening modulus B."),
@@ -100,6 +101,12 @@ const MATERIAL_MEANINGS: &[(&str, &str)] = &[
         "How the file writes the triaxiality: `\"pressure-over-von-mises\"` (η = p/σ_vm, pressure positive \
          in compression, the study's) or `\"mean-stress-over-von-mises\"` (σ* = σ_m/σ_vm = −η; the loader \
          then uses −D3).",
+    ),
+    (
+        "johnson-cook.damage.min_failure_strain",
+        "Floor of the J-C failure strain where D1 + D2 exp(D3 η) ≤ 0 (strong tension, outside the fit's data); \
+         a point there fails once Δε̄ᵖ exceeds it. Not from the study; failures at the floor are counted in \
+         `summary.json` (`failures_at_strain_floor`).",
     ),
 ];
 
@@ -371,6 +378,7 @@ fn material_section(out: &mut String) {
     let defaults = [
         ("cowper-symonds.rate", StrainRateMeasure::default().as_str()),
         ("johnson-cook.damage.triaxiality", TriaxialityConvention::default().as_str()),
+        ("johnson-cook.damage.min_failure_strain", "1e-6"),
     ];
     let mut current = String::from("\u{0}");
     for (path, value, unit, source) in &keys {
@@ -410,11 +418,14 @@ fn material_section(out: &mut String) {
                         .as_table_mut()
                         .unwrap_or_else(|| panic!("{path}"));
                 }
-                node.insert(parts[parts.len() - 1].to_owned(), toml::Value::String((*d).to_owned()));
+                let value =
+                    d.parse::<f64>().map(toml::Value::Float).unwrap_or_else(|_| toml::Value::String((*d).to_owned()));
+                let shown = if matches!(value, toml::Value::Float(_)) { (*d).to_owned() } else { format!("\"{d}\"") };
+                node.insert(parts[parts.len() - 1].to_owned(), value);
                 let with_default = load_material_str(&without(&text, path), MATERIAL_FILE, model, &over)
                     .unwrap_or_else(|e| panic!("{e}"));
-                assert_eq!(format!("{m:?}"), format!("{with_default:?}"), "`{path}`: absent ≠ \"{d}\"");
-                format!("no (default `\"{d}\"`)")
+                assert_eq!(format!("{m:?}"), format!("{with_default:?}"), "`{path}`: absent ≠ {shown}");
+                format!("no (default `{shown}`)")
             }
         };
         let _ = full;

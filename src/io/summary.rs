@@ -103,6 +103,11 @@ pub struct ImpactRecord {
     /// Magnitude of the net friction impulse on the erodent, |∫ f_friction dt| (N s).
     #[serde(rename = "friction_impulse_N_s", default)]
     pub friction_impulse_n_s: f64,
+    /// `true` when the sphere was still in contact or on a path back into the target at
+    /// `numerics.max_impact_time` and was taken away (its `v_out` is then the velocity at that
+    /// moment); CSV 1/0.
+    #[serde(default)]
+    pub timed_out: bool,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -153,6 +158,14 @@ pub struct Summary {
     /// Mean von Mises stress in the failure step over all particles removed by damage (Pa).
     #[serde(rename = "mean_stress_at_failure_Pa", default)]
     pub mean_stress_at_failure_pa: Option<f64>,
+    /// Particles removed by damage whose failure strain in the failure step was the J-C floor
+    /// (`johnson-cook.damage.min_failure_strain`) rather than the formula.
+    #[serde(default)]
+    pub failures_at_strain_floor: usize,
+    /// Impacts whose sphere was taken away at `numerics.max_impact_time` (see
+    /// [`ImpactRecord::timed_out`]).
+    #[serde(default)]
+    pub timed_out_impacts: usize,
     /// Solver time steps taken.
     pub steps: u64,
     /// Wall-clock time of the run (s).
@@ -218,6 +231,7 @@ pub fn impacts_csv_header() -> Vec<String> {
     h.push("local_angle_deg".to_string());
     h.push("mean_stress_at_failure_Pa".to_string());
     h.push("friction_impulse_N_s".to_string());
+    h.push("timed_out".to_string());
     h
 }
 
@@ -263,6 +277,7 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         fields.push(format_f64(r.local_angle_deg));
         fields.push(r.mean_stress_at_failure_pa.map(format_f64).unwrap_or_default());
         fields.push(format_f64(r.friction_impulse_n_s));
+        fields.push(u8::from(r.timed_out).to_string());
         let _ = writeln!(s, "{}", fields.join(","));
     }
     s
@@ -329,6 +344,7 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             local_angle_deg: num(30)?,
             mean_stress_at_failure_pa: opt(31)?,
             friction_impulse_n_s: num(32)?,
+            timed_out: int(33)? != 0,
         });
     }
     Ok(out)
@@ -385,6 +401,7 @@ mod tests {
                     local_angle_deg: 45.0 + r(),
                     mean_stress_at_failure_pa: failed.then(|| 1.0e9 * r()),
                     friction_impulse_n_s: 1e-8 * r(),
+                    timed_out: i == 1,
                 }
             })
             .collect()
@@ -413,6 +430,8 @@ mod tests {
             mean_ultimate_stress_pa: Some(1.2e9),
             mean_failure_plastic_strain: None,
             mean_stress_at_failure_pa: None,
+            timed_out_impacts: 0,
+            failures_at_strain_floor: 0,
             steps: 1_000_000,
             wall_time_s: 12.5,
             particle_steps_per_s: 3.3e6,
@@ -530,7 +549,7 @@ mod tests {
         // Columns added later come after the older ones, so readers by position keep working.
         let pos = |n: &str| h.iter().position(|c| c == n).unwrap();
         assert!(pos("cumulative_eroded_mass_kg") < pos("lost_domain_mass_kg"));
-        assert_eq!(h.last().map(String::as_str), Some("friction_impulse_N_s"));
+        assert_eq!(h.last().map(String::as_str), Some("timed_out"));
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {

@@ -18,9 +18,11 @@ pub trait DamageModel {
     fn failure_strain(&self, triaxiality: f64, eqps_rate: f64) -> f64;
 }
 
-/// Smallest failure strain a model may return (–). J-C with D1 < 0 gives ε_f ≤ 0 under
-/// strong tension (Table 2: η ≤ ln(1/3)/0.48 = −2.29); ε_f is clamped to 1e-6 there so
-/// D = Δε̄ᵖ/ε_f stays finite while any plastic increment ≥ 1e-6 fails the point at once.
+/// Smallest failure strain any model may return (–), and the default of the J-C material
+/// value `min_failure_strain`. J-C with D1 < 0 gives ε_f ≤ 0 under strong tension (Table 2:
+/// η ≤ ln(1/3)/0.48 = −2.29; set C: η ≤ −0.53, which plane-strain tension, η = −0.577,
+/// reaches); ε_f is clamped there so D = Δε̄ᵖ/ε_f stays finite, and a point at the floor fails
+/// once Δε̄ᵖ passes it. `summary.json` counts such failures (`failures_at_strain_floor`).
 pub const MIN_FAILURE_STRAIN: f64 = 1e-6;
 
 /// Bound on |η| (–). Plastic points have σ_vm = σ_y ≥ A, so |η| ≤ |p|/A (≈ 10 at 10 GPa for
@@ -104,15 +106,32 @@ pub struct JohnsonCookDamage {
     pub d4: f64,
     /// Reference rate ε̇₀ (1/s), that of the J-C strength table.
     pub reference_rate: f64,
+    /// Floor of ε_f (–), > 0: J-C with D1 < 0 gives ε_f ≤ 0 in strong tension, where the fit
+    /// has no data; a point there fails once its plastic strain passes the floor (material
+    /// file `min_failure_strain`, default [`MIN_FAILURE_STRAIN`]).
+    pub min_failure_strain: f64,
+}
+
+impl JohnsonCookDamage {
+    /// The unfloored `[D1 + D2 exp(D3 η)][1 + D4 ln max(ε̇/ε̇₀, 1)]` (–).
+    #[inline]
+    pub fn raw_failure_strain(&self, triaxiality: f64, eqps_rate: f64) -> f64 {
+        let tri = self.d1 + self.d2 * (self.d3 * triaxiality).exp();
+        let rate = 1.0 + self.d4 * clamped_rate_ratio(eqps_rate, self.reference_rate).ln();
+        tri * rate
+    }
 }
 
 impl DamageModel for JohnsonCookDamage {
-    /// `guard_failure_strain([D1 + D2 exp(D3 η)][1 + D4 ln max(ε̇/ε̇₀, 1)])`.
+    /// `max([D1 + D2 exp(D3 η)][1 + D4 ln max(ε̇/ε̇₀, 1)], min_failure_strain)` (NaN → the floor).
     #[inline]
     fn failure_strain(&self, triaxiality: f64, eqps_rate: f64) -> f64 {
-        let tri = self.d1 + self.d2 * (self.d3 * triaxiality).exp();
-        let rate = 1.0 + self.d4 * clamped_rate_ratio(eqps_rate, self.reference_rate).ln();
-        guard_failure_strain(tri * rate)
+        let raw = self.raw_failure_strain(triaxiality, eqps_rate);
+        if raw > self.min_failure_strain {
+            raw
+        } else {
+            self.min_failure_strain.max(MIN_FAILURE_STRAIN)
+        }
     }
 }
 
@@ -128,6 +147,17 @@ pub enum Damage {
     },
     /// Johnson-Cook failure strain.
     JohnsonCook(JohnsonCookDamage),
+}
+
+impl Damage {
+    /// `true` when the failure strain at (η, ε̇) is the model's floor rather than its formula
+    /// (only J-C has a floor that physical states reach).
+    pub fn at_floor(&self, triaxiality: f64, eqps_rate: f64) -> bool {
+        match self {
+            Damage::JohnsonCook(d) => !(d.raw_failure_strain(triaxiality, eqps_rate) > d.min_failure_strain),
+            _ => false,
+        }
+    }
 }
 
 impl DamageModel for Damage {
@@ -146,7 +176,7 @@ mod tests {
     use super::*;
 
     fn table2() -> JohnsonCookDamage {
-        JohnsonCookDamage { d1: -0.09, d2: 0.27, d3: 0.48, d4: 0.014, reference_rate: 1.0 }
+        JohnsonCookDamage { d1: -0.09, d2: 0.27, d3: 0.48, d4: 0.014, reference_rate: 1.0, min_failure_strain: 1e-6 }
     }
 
     #[test]
@@ -180,6 +210,20 @@ mod tests {
     fn jc_failure_strain_is_clamped_positive_in_strong_tension() {
         let f = table2().failure_strain(-5.0, 0.0);
         assert_eq!(f, MIN_FAILURE_STRAIN, "raw ε_f < 0 at η = −5 must clamp to {MIN_FAILURE_STRAIN}, got {f}");
+    }
+
+    #[test]
+    fn jc_failure_strain_floor_is_the_material_value_and_reported() {
+        // Set C (D2 0.20, D3 1.5) in plane-strain tension η = −1/√3: raw ε_f = −0.09 +
+        // 0.2 exp(−0.866) = −0.0059 < 0, so the floor applies and is reported.
+        let c = JohnsonCookDamage { d2: 0.20, d3: 1.5, min_failure_strain: 0.02, ..table2() };
+        let eta = -1.0 / 3f64.sqrt();
+        assert!(c.raw_failure_strain(eta, 0.0) < 0.0);
+        assert_eq!(c.failure_strain(eta, 0.0), 0.02);
+        let d = Damage::JohnsonCook(c);
+        assert!(d.at_floor(eta, 0.0));
+        assert!(!d.at_floor(0.0, 0.0), "ε_f(0) = 0.11 is the formula's");
+        assert!(!Damage::MaxPlasticStrain { failure_strain: 0.18 }.at_floor(eta, 0.0));
     }
 
     #[test]

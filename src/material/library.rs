@@ -91,7 +91,7 @@ enum Kind {
 /// (key, kind, required)
 type Spec = &'static [(&'static str, Kind, bool)];
 
-const RATE_CHOICES: &[&str] = &["plastic"];
+const RATE_CHOICES: &[&str] = &["plastic", "total"];
 const TRIAXIALITY_CHOICES: &[&str] = &["pressure-over-von-mises", "mean-stress-over-von-mises"];
 
 fn schema(path: &str) -> Option<Spec> {
@@ -130,6 +130,7 @@ fn schema(path: &str) -> Option<Spec> {
             ("d3", Number, true),
             ("d4", Number, true),
             ("triaxiality", Choice(TRIAXIALITY_CHOICES), false),
+            ("min_failure_strain", Number, false),
         ],
         _ => return None,
     })
@@ -273,6 +274,12 @@ struct JohnsonCookDamageTable {
     d4: f64,
     #[serde(default)]
     triaxiality: TriaxialityConvention,
+    #[serde(default = "default_min_failure_strain")]
+    min_failure_strain: f64,
+}
+
+fn default_min_failure_strain() -> f64 {
+    crate::material::damage::MIN_FAILURE_STRAIN
 }
 
 // ---------------------------------------------------------------- validation
@@ -324,6 +331,14 @@ fn validate(f: &MaterialFile) -> Check {
         // C < 0 would make σ_y fall with rate, breaking the monotone return map.
         non_negative("johnson-cook.c", t.c)?;
         positive("johnson-cook.reference_rate", t.reference_rate)?;
+        if let Some(d) = &t.damage {
+            if !(d.min_failure_strain >= crate::material::damage::MIN_FAILURE_STRAIN && d.min_failure_strain < 1.0) {
+                return Err((
+                    "johnson-cook.damage.min_failure_strain".into(),
+                    format!("must be in [1e-6, 1), got {}", d.min_failure_strain),
+                ));
+            }
+        }
     }
     Ok(())
 }
@@ -385,6 +400,7 @@ fn build(f: &MaterialFile, model: ModelName) -> Result<Material, (String, String
                     d3: d.triaxiality.d3_in_study_convention(d.d3),
                     d4: d.d4,
                     reference_rate: t.reference_rate,
+                    min_failure_strain: d.min_failure_strain,
                 }),
             )
         }
@@ -473,7 +489,7 @@ mod tests {
             ("[linear-hardening]\nb = -1.0\n", ModelName::LinearHardening, "linear-hardening.b", "≥ 0"),
             ("[cowper-symonds]\np = 0.0\n", ModelName::CowperSymonds, "cowper-symonds.p", "> 0"),
             ("[cowper-symonds]\nr = -120.0\n", ModelName::CowperSymonds, "cowper-symonds.r", "> 0"),
-            ("[cowper-symonds]\nrate = \"total\"\n", ModelName::CowperSymonds, "cowper-symonds.rate", "\"plastic\""),
+            ("[cowper-symonds]\nrate = \"elastic\"\n", ModelName::CowperSymonds, "cowper-symonds.rate", "\"plastic\""),
             ("[johnson-cook]\nn = 0.0\n", ModelName::JohnsonCook, "johnson-cook.n", "> 0"),
             ("[johnson-cook.damage]\nd3 = \"abc\"\n", ModelName::JohnsonCook, "johnson-cook.damage.d3", "number"),
             ("[johnson-cook.damage]\nd1 = nan\n", ModelName::JohnsonCook, "johnson-cook.damage.d1", "finite"),

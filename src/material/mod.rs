@@ -197,14 +197,54 @@ impl Material {
     }
 }
 
+impl Material {
+    /// Steps 1–5 of [`Constitutive::update`] with the flow stress `flow` (the material's own
+    /// strength, or Cowper–Symonds at the step's total strain rate).
+    fn update_with<F: FlowStress + ?Sized>(
+        &self,
+        flow: &F,
+        input: &PointInput,
+        stress_dev: &SymTensor3,
+        state: &PlasticState,
+    ) -> Result<PointUpdate, ConstitutiveError> {
+        let g = self.shear_modulus();
+        let pressure = self.pressure(input.density);
+        let s_trial = self.trial_stress(input, stress_dev);
+        let trial_eq = (1.5f64).sqrt() * s_trial.norm();
+        let sy0 = flow.flow_stress(state.eqps, 0.0);
+        Ok(if trial_eq <= sy0 {
+            PointUpdate {
+                pressure,
+                stress_dev: s_trial,
+                d_eqps: 0.0,
+                d_damage: 0.0,
+                flow_stress: sy0,
+                d_plastic_work: 0.0,
+                triaxiality: damage::triaxiality(pressure, s_trial.von_mises(), g),
+                return_map_iterations: 0,
+            }
+        } else {
+            let sol = return_map::radial_return(flow, trial_eq, state.eqps, g, input.dt, &self.tolerance)?;
+            let s_new = s_trial.scale(sol.flow_stress / trial_eq);
+            let eta = damage::triaxiality(pressure, s_new.von_mises(), g);
+            let eps_f = self.damage.failure_strain(eta, sol.d_eqps / input.dt);
+            PointUpdate {
+                pressure,
+                stress_dev: s_new,
+                d_eqps: sol.d_eqps,
+                d_damage: sol.d_eqps / eps_f,
+                flow_stress: sol.flow_stress,
+                d_plastic_work: sol.flow_stress * sol.d_eqps,
+                triaxiality: eta,
+                return_map_iterations: u8::try_from(sol.iterations).unwrap_or(u8::MAX),
+            }
+        })
+    }
+}
+
 /// Jaumann co-rotation of `s` over one step, `s + Δt (W s − s W)` (Pa), the objective part
-/// of `ṡ = 2G dev D + W s − s W` (`method.md` §4.2), forward Euler.
-///
-/// Written out here with both matrix products rather than calling
-/// `SymTensor3::jaumann_increment`, which at this commit computes `W s − (W s)ᵀ = W s + s W`
-/// (skew, so its symmetric part is 0 and the rotation is lost; its own unit test
-/// `jaumann_increment_matches_matrix_form` fails). For skew W, `W s − s W` is symmetric;
-/// `sym_of` only removes round-off.
+/// of `ṡ = 2G dev D + W s − s W` (`method.md` §4.2), forward Euler. For skew W, `W s − s W`
+/// is symmetric; `sym_of` only removes round-off.
 #[inline]
 pub fn jaumann_rotation(s: &SymTensor3, w: &Mat3, dt: f64) -> SymTensor3 {
     let m = s.to_matrix();
@@ -238,7 +278,8 @@ impl Constitutive for Material {
     /// One step, in order (`architecture.md` B3.2):
     /// 1. p = a²(ρ − ρ₀);
     /// 2. sᵗʳ = s + Δt(Ws − sW) + 2GΔt dev(D) (Jaumann rotation, then elastic trial);
-    /// 3. elastic if σ̄ᵗʳ = √(3/2)‖sᵗʳ‖ ≤ σ_y(ε̄ᵖ, 0);
+    /// 3. elastic if σ̄ᵗʳ = √(3/2)‖sᵗʳ‖ ≤ σ_y(ε̄ᵖ, 0) (C-S with the `"total"` rate measure:
+    ///    σ_y at the step's total equivalent strain rate, here and in step 4);
     /// 4. otherwise Δε̄ᵖ from [`return_map::radial_return`], s = sᵗʳ σ_y/σ̄ᵗʳ;
     /// 5. η = p/σ_vm (guarded), ΔD = Δε̄ᵖ/ε_f(η, Δε̄ᵖ/Δt), Δwᵖ = σ_y Δε̄ᵖ.
     fn update(
@@ -248,37 +289,13 @@ impl Constitutive for Material {
         state: &PlasticState,
     ) -> Result<PointUpdate, ConstitutiveError> {
         check_inputs(input, stress_dev, state)?;
-        let g = self.shear_modulus();
-        let pressure = self.pressure(input.density);
-        let s_trial = self.trial_stress(input, stress_dev);
-        let trial_eq = (1.5f64).sqrt() * s_trial.norm();
-        let sy0 = self.strength.flow_stress(state.eqps, 0.0);
-        let out = if trial_eq <= sy0 {
-            PointUpdate {
-                pressure,
-                stress_dev: s_trial,
-                d_eqps: 0.0,
-                d_damage: 0.0,
-                flow_stress: sy0,
-                d_plastic_work: 0.0,
-                triaxiality: damage::triaxiality(pressure, s_trial.von_mises(), g),
-                return_map_iterations: 0,
+        let out = match &self.strength {
+            Strength::CowperSymonds(cs) if cs.rate == StrainRateMeasure::Total => {
+                let d = input.strain_rate.dev();
+                let rate = (2.0 / 3.0 * d.double_dot(&d)).sqrt();
+                self.update_with(&strength::cowper_symonds::AtFixedRate { model: cs, rate }, input, stress_dev, state)?
             }
-        } else {
-            let sol = return_map::radial_return(&self.strength, trial_eq, state.eqps, g, input.dt, &self.tolerance)?;
-            let s_new = s_trial.scale(sol.flow_stress / trial_eq);
-            let eta = damage::triaxiality(pressure, s_new.von_mises(), g);
-            let eps_f = self.damage.failure_strain(eta, sol.d_eqps / input.dt);
-            PointUpdate {
-                pressure,
-                stress_dev: s_new,
-                d_eqps: sol.d_eqps,
-                d_damage: sol.d_eqps / eps_f,
-                flow_stress: sol.flow_stress,
-                d_plastic_work: sol.flow_stress * sol.d_eqps,
-                triaxiality: eta,
-                return_map_iterations: u8::try_from(sol.iterations).unwrap_or(u8::MAX),
-            }
+            other => self.update_with(other, input, stress_dev, state)?,
         };
         if !(out.pressure.is_finite()
             && out.stress_dev.is_finite()
@@ -302,6 +319,49 @@ impl Constitutive for Material {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn cowper_symonds(rate: &str) -> Material {
+        let text = library::embedded_material("ti-6al-4v").expect("embedded material");
+        let over: toml::Table = format!("[cowper-symonds]\nrate = \"{rate}\"\n").parse().expect("toml");
+        library::load_material_str(text, "ti-6al-4v.toml", ModelName::CowperSymonds, &over).expect("material")
+    }
+
+    /// One step of pure shear D_xy = d from a stress-free virgin point, with ε̇_eq = (2/√3)d.
+    fn shear_step(m: &Material, rate_eq: f64, trial_over_a: f64) -> PointUpdate {
+        let (a, g) = (1098e6, m.shear_modulus());
+        let d = rate_eq * 3f64.sqrt() / 2.0;
+        // σ̄ᵗʳ = √3 · 2GΔt d
+        let dt = trial_over_a * a / (3f64.sqrt() * 2.0 * g * d);
+        let input = PointInput {
+            dt,
+            density: m.density0,
+            strain_rate: SymTensor3([0.0, 0.0, 0.0, d, 0.0, 0.0]),
+            spin: Mat3::zeros(),
+        };
+        m.update(&input, &SymTensor3::ZERO, &PlasticState::default()).expect("update")
+    }
+
+    #[test]
+    fn cowper_symonds_total_rate_raises_the_yield_surface_by_the_rate_factor_of_the_imposed_rate() {
+        // ε̇_eq = 1e6 1/s: factor 1 + (1e6/120)^(1/9) = 3.727 (Table 2: R 120, p 9).
+        let rate = 1e6;
+        let factor = 1.0 + (rate / 120.0f64).powf(1.0 / 9.0);
+        let (plastic, total) = (cowper_symonds("plastic"), cowper_symonds("total"));
+        // A trial 1.2 A: yields with the plastic-rate measure (elastic test at zero rate) ...
+        let up = shear_step(&plastic, rate, 1.2);
+        assert!(up.d_eqps > 0.0, "plastic measure: 1.2 A must yield");
+        // ... and stays elastic with the total-rate measure (yield at 3.73 A).
+        let ut = shear_step(&total, rate, 1.2);
+        assert_eq!(ut.d_eqps, 0.0, "total measure: 1.2 A is below {factor:.3} A");
+        assert!((ut.flow_stress - 1098e6 * factor).abs() <= 1e-12 * 1098e6 * factor);
+        // Beyond it, the converged flow stress is (A + B ε̄ᵖⁿ)(1 + (ε̇_eq/R)^{1/p}) at the imposed ε̇_eq.
+        let ut = shear_step(&total, rate, 5.0);
+        assert!(ut.d_eqps > 0.0);
+        let want = (1098e6 + 1092e6 * ut.d_eqps.powf(0.93)) * factor;
+        let rel = (ut.flow_stress - want).abs() / want;
+        assert!(rel < 1e-9, "flow stress {:.6e} vs {want:.6e} ({rel:.1e})", ut.flow_stress);
+        assert!((ut.stress_dev.von_mises() - ut.flow_stress).abs() < 1e-9 * want, "on the yield surface");
+    }
 
     #[test]
     fn jaumann_rotation_matches_matrix_form() {

@@ -180,6 +180,7 @@ pub fn impact_record(
         local_angle_deg: rec.local_angle_deg,
         mean_stress_at_failure_pa: mean(dmg().map(|f| f.stress_at_failure)),
         friction_impulse_n_s: rec.tangential_impulse_vec.norm(),
+        timed_out: cur.timed_out,
     }
 }
 

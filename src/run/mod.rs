@@ -72,6 +72,9 @@ pub struct ImpactProgress {
     /// Lost-domain diagnostic before the impact (kg).
     #[serde(default)]
     pub lost_domain_before: f64,
+    /// The sphere was taken away at `numerics.max_impact_time` rather than having left.
+    #[serde(default)]
+    pub timed_out: bool,
     /// Failure records before the impact.
     pub failures_before: usize,
 }
@@ -302,6 +305,7 @@ impl Simulation {
             spin_out: Vec3::zeros(),
             eroded_before: w.eroded_mass,
             lost_domain_before: w.lost_domain_mass,
+            timed_out: false,
             failures_before: w.failures.len(),
         });
     }
@@ -337,6 +341,7 @@ impl Simulation {
                     && impacts::path_is_clear(&w.particles, &sp.position, &sp.velocity, sp.radius);
                 let timed_out = w.time - cur.t_start > numerics.max_impact_time;
                 if left || timed_out {
+                    cur.timed_out = !left;
                     cur.v_out = sp.velocity;
                     cur.spin_out = sp.angular_velocity;
                     w.sphere = None;
@@ -461,6 +466,8 @@ pub fn build_summary(
         mean_ultimate_stress_pa: mean(damage_failures().map(|f| f.ultimate_stress)),
         mean_failure_plastic_strain: mean(damage_failures().map(|f| f.failure_strain)),
         mean_stress_at_failure_pa: mean(damage_failures().map(|f| f.stress_at_failure)),
+        timed_out_impacts: sim.state.impacts.iter().filter(|r| r.timed_out).count(),
+        failures_at_strain_floor: damage_failures().filter(|f| f.at_strain_floor).count(),
         steps: w.steps,
         wall_time_s: total_wall,
         particle_steps_per_s: if wall > 0.0 { particle_steps / wall } else { 0.0 },

@@ -132,6 +132,10 @@ pub struct FailureRecord {
     pub stress_at_failure: f64,
     /// Equivalent plastic strain at failure (–).
     pub failure_strain: f64,
+    /// The failure strain of the failure step was the model's floor (J-C in strong tension,
+    /// [`crate::material::JohnsonCookDamage::min_failure_strain`]), not its formula.
+    #[serde(default)]
+    pub at_strain_floor: bool,
     /// `true` when removed as part of a detached fragment rather than by damage.
     pub fragment: bool,
 }

@@ -27,6 +27,7 @@
 //! the finer of the two: a chip hanging by a sliver of support overlap is detached.
 
 use super::{FailureRecord, Solver, StepError, World};
+use crate::material::damage::triaxiality;
 use crate::particles::Particles;
 use std::collections::VecDeque;
 
@@ -122,6 +123,10 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
                 ultimate_stress: st.peak_von_mises,
                 stress_at_failure: p.stress_dev[i].von_mises(),
                 failure_strain: st.eqps,
+                at_strain_floor: !fragment && {
+                    let eta = triaxiality(p.pressure[i], p.stress_dev[i].von_mises(), g);
+                    solver.material.damage.at_floor(eta, st.eqps_rate)
+                },
                 fragment,
             });
         }

@@ -3,10 +3,15 @@
 //!
 //! Leguizamón et al. 2016, Table 1 ("C-S"), Ti-6Al-4V: A 1098 MPa, B 1092 MPa, n 0.93,
 //! p 9.0, R 120 1/s (Table 2). The study does not say whether ε̇ is the plastic or the
-//! total equivalent strain rate; this code uses the **plastic** rate ε̄̇ᵖ = Δε̄ᵖ/Δt of the
-//! step (material-file key `rate = "plastic"`, the only accepted value), so the rate
-//! factor is 1 in elastic steps and the elastic test `σ̄ᵗʳ ≤ σ_y(ε̄ᵖ, 0)` is consistent
-//! with the return map (`method.md` §4.3).
+//! total equivalent strain rate (`method.md` §4.3); the material-file key `rate` chooses:
+//!
+//! * `"plastic"` (default): ε̄̇ᵖ = Δε̄ᵖ/Δt of the step, so the rate factor is 1 in elastic steps,
+//!   the elastic test `σ̄ᵗʳ ≤ σ_y(ε̄ᵖ, 0)` is consistent with the return map, and the factor
+//!   enters the Newton slope;
+//! * `"total"`: the total equivalent strain rate `ε̇_eq = √(⅔ ε̇':ε̇')`, ε̇' = dev D, known before
+//!   the return map and held fixed over the step ([`AtFixedRate`]): the yield surface itself
+//!   grows with the imposed rate, elastic steps included. With p = 9 the factor is 1.6 at 1 1/s
+//!   and 4 at 3×10⁶ 1/s, so the choice matters.
 
 use super::{power_law_hardening, power_law_hardening_slope, FlowStress};
 
@@ -17,14 +22,43 @@ pub enum StrainRateMeasure {
     /// The equivalent plastic strain rate of the step, ε̄̇ᵖ = Δε̄ᵖ/Δt (1/s).
     #[default]
     Plastic,
+    /// The total equivalent strain rate √(⅔ ε̇':ε̇') of the step's deformation rate (1/s).
+    Total,
 }
 
 impl StrainRateMeasure {
-    /// The material-file spelling (`"plastic"`).
+    /// The material-file spelling (`"plastic"`, `"total"`).
     pub fn as_str(&self) -> &'static str {
         match self {
             StrainRateMeasure::Plastic => "plastic",
+            StrainRateMeasure::Total => "total",
         }
+    }
+}
+
+/// Cowper–Symonds evaluated at a rate fixed over the step (the `"total"` rate measure):
+/// `σ_y(ε̄ᵖ) = (A + B ε̄ᵖⁿ)[1 + (ε̇/R)^{1/p}]` with ε̇ = `rate`, whatever the plastic increment.
+#[derive(Clone, Copy, Debug)]
+pub struct AtFixedRate<'a> {
+    /// The model.
+    pub model: &'a CowperSymonds,
+    /// The equivalent strain rate of the step (1/s).
+    pub rate: f64,
+}
+
+impl FlowStress for AtFixedRate<'_> {
+    /// `σ_y = (A + B ε̄ᵖⁿ)(1 + (ε̇/R)^{1/p})` at the fixed ε̇ (the second argument is ignored).
+    #[inline]
+    fn flow_stress(&self, eqps: f64, _eqps_rate: f64) -> f64 {
+        let m = self.model;
+        power_law_hardening(m.a, m.b, m.n, eqps) * cowper_symonds_rate_factor(self.rate, m.r, m.p)
+    }
+
+    /// `dσ_y/dΔ = σ₀'(ε + Δ)(1 + (ε̇/R)^{1/p})` (Pa): the rate is not a function of Δ.
+    #[inline]
+    fn flow_stress_slope(&self, eqps: f64, d_eqps: f64, _dt: f64) -> f64 {
+        let m = self.model;
+        power_law_hardening_slope(m.b, m.n, eqps + d_eqps) * cowper_symonds_rate_factor(self.rate, m.r, m.p)
     }
 }
 
@@ -41,7 +75,7 @@ pub struct CowperSymonds {
     pub p: f64,
     /// Reference rate R (1/s), > 0.
     pub r: f64,
-    /// Rate measure (only the plastic rate is implemented).
+    /// Which equivalent strain rate enters the rate factor.
     pub rate: StrainRateMeasure,
 }
 
