@@ -54,6 +54,7 @@ fn removed_particles_take_their_whole_mass_and_the_neighbours_keep_mass_density_
     w.particles.plastic[surface].damage = 1.0;
     let n = removal::remove_failed(&mut s, &mut w).expect("removal");
     assert_eq!(n, 2);
+    eprintln!("VERIFY name=conventions.eroded_is_removed_mass measured={:e} expected={removed_mass:e} tolerance=0 unit=kg cmp=abs_le test=removed_particles_take_their_whole_mass_and_the_neighbours_keep_mass_density_and_energy", w.eroded_mass);
     // The eroded mass is exactly the two particles' masses.
     assert_eq!(
         w.eroded_mass, removed_mass,
@@ -82,6 +83,7 @@ fn removed_particles_take_their_whole_mass_and_the_neighbours_keep_mass_density_
     assert!(grown >= 10, "neighbours whose support grew into a hole: {grown}");
     // No energy created: the survivors' kinetic + elastic energy is unchanged, the removed
     // particles' energy is booked.
+    eprintln!("VERIFY name=conventions.removal_creates_no_energy measured={e_after:e} expected={e_before:e} tolerance=1e-12 unit=J cmp=rel_le test=removed_particles_take_their_whole_mass_and_the_neighbours_keep_mass_density_and_energy");
     assert!((e_after - e_before).abs() <= 1e-12 * e_before, "survivors' energy {e_after:e} J vs {e_before:e} J");
     assert!((w.energy.removed - removed_energy).abs() <= 1e-12 * removed_energy);
     // The earlier book (ρ × uncovered volume) is kept as a diagnostic: for the interior particle
@@ -154,6 +156,7 @@ fn a_chip_hanging_by_a_sliver_of_support_overlap_is_detached_and_booked_as_erode
     assert_eq!(removed, 3, "the failed particle and the two chip particles");
     assert_eq!(w.failures.iter().filter(|f| f.fragment).count(), 2);
     let expected = failed_mass + chip_mass;
+    eprintln!("VERIFY name=conventions.sliver_chip_detached measured={:e} expected={expected:e} tolerance=1e-15 unit=kg cmp=rel_le test=a_chip_hanging_by_a_sliver_of_support_overlap_is_detached_and_booked_as_eroded", w.eroded_mass);
     assert!((w.eroded_mass - expected).abs() <= 1e-15 * expected, "eroded {:e} vs {expected:e}", w.eroded_mass);
 }
 
@@ -226,6 +229,7 @@ fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_a
         let rel = (w.particles.pressure[i] - p_before[i]).abs() / p_before[i].abs().max(1e6);
         worst = worst.max(rel);
     }
+    eprintln!("VERIFY name=conventions.no_pressure_jump_at_reevaluation measured={worst:e} expected=0 tolerance=1e-9 unit=– cmp=le test=an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_at_rest");
     assert!(worst <= 1e-9, "largest relative pressure change across the re-evaluation {worst:.3e}");
 }
 

@@ -173,6 +173,7 @@ fn the_tangential_impulse_of_an_oblique_impact_does_not_depend_on_the_time_step(
         mu * a.normal_impulse,
         mu * b.normal_impulse
     );
+    eprintln!("VERIFY name=contact.friction_impulse_dt_independent measured={ja:e} expected={jb:e} tolerance=0.02 unit=N·s cmp=rel_lt test=the_tangential_impulse_of_an_oblique_impact_does_not_depend_on_the_time_step");
     assert!(rel.abs() < 0.02, "tangential impulse changed by {rel:+.4} when Δt was halved (tolerance 2 %)");
     // Partly stuck: below the sliding bound.
     assert!(ja < 0.99 * mu * a.normal_impulse, "J_t {ja:.4e} vs μ J_n {:.4e}", mu * a.normal_impulse);
@@ -186,6 +187,7 @@ fn a_spinning_sphere_takes_less_friction_impulse_than_a_translating_one() {
     let (jt, jr) = (t.tangential_impulse.norm(), r.tangential_impulse.norm());
     let rolling = 2.0 / 7.0 * r.mass * r.v_in.x;
     eprintln!("mu=1, 30°: J_t translating {jt:.4e}, spinning {jr:.4e}, (2/7) m v_t = {rolling:.4e}");
+    eprintln!("VERIFY name=contact.rolling_caps_friction measured={jr:e} expected={rolling:e} tolerance=0.05 unit=N·s cmp=info test=a_spinning_sphere_takes_less_friction_impulse_than_a_translating_one");
     assert!(jr < 0.9 * jt, "spin must cap the friction impulse: {jr:.4e} vs {jt:.4e}");
     assert!(jr <= rolling * 1.05, "spinning: J_t {jr:.4e} above the rolling bound {rolling:.4e}");
 }

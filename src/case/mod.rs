@@ -338,7 +338,9 @@ pub struct Numerics {
     /// with k_p = 1 the penalty alone would absorb about half the Hertz indentation.
     pub penalty_factor: f64,
     /// Safety factor C_c of the contact limit `Δt ≤ C_c · 2√(mᵢ/kᵢ)` (explicit stability of a
-    /// particle on its Hertz-penalty spring, kᵢ = dfₙ/dδ), in (0, 1] \[0.3\].
+    /// particle on its Hertz-penalty spring, kᵢ = dfₙ/dδ), in (0, 1] \[0.6\]. Measured on the
+    /// standard case (BENCHMARKS.md): 0.6 instead of 0.3 takes 18 % fewer steps per impact and
+    /// moves restitution and peak force by < 0.02 %.
     pub contact_cfl: f64,
     /// Time-out of one impact, s, > 0 [1.0e-6].
     pub max_impact_time: f64,
@@ -376,7 +378,7 @@ impl Default for Numerics {
             cfl: 0.3,
             output_interval: 0,
             penalty_factor: 100.0,
-            contact_cfl: 0.3,
+            contact_cfl: 0.6,
             max_impact_time: 1.0e-6,
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,

@@ -108,6 +108,16 @@ pub struct ImpactRecord {
     /// moment); CSV 1/0.
     #[serde(default)]
     pub timed_out: bool,
+    /// Time steps of the impact's approach (before first contact), contact (until the sphere
+    /// has left) and relaxation phases.
+    #[serde(default)]
+    pub steps_approach: u64,
+    /// See [`ImpactRecord::steps_approach`].
+    #[serde(default)]
+    pub steps_contact: u64,
+    /// See [`ImpactRecord::steps_approach`].
+    #[serde(default)]
+    pub steps_relaxation: u64,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -232,6 +242,9 @@ pub fn impacts_csv_header() -> Vec<String> {
     h.push("mean_stress_at_failure_Pa".to_string());
     h.push("friction_impulse_N_s".to_string());
     h.push("timed_out".to_string());
+    for n in ["steps_approach", "steps_contact", "steps_relaxation"] {
+        h.push(n.to_string());
+    }
     h
 }
 
@@ -278,6 +291,9 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         fields.push(r.mean_stress_at_failure_pa.map(format_f64).unwrap_or_default());
         fields.push(format_f64(r.friction_impulse_n_s));
         fields.push(u8::from(r.timed_out).to_string());
+        for n in [r.steps_approach, r.steps_contact, r.steps_relaxation] {
+            fields.push(n.to_string());
+        }
         let _ = writeln!(s, "{}", fields.join(","));
     }
     s
@@ -345,6 +361,9 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             mean_stress_at_failure_pa: opt(31)?,
             friction_impulse_n_s: num(32)?,
             timed_out: int(33)? != 0,
+            steps_approach: int(34)? as u64,
+            steps_contact: int(35)? as u64,
+            steps_relaxation: int(36)? as u64,
         });
     }
     Ok(out)
@@ -402,6 +421,9 @@ mod tests {
                     mean_stress_at_failure_pa: failed.then(|| 1.0e9 * r()),
                     friction_impulse_n_s: 1e-8 * r(),
                     timed_out: i == 1,
+                    steps_approach: 7,
+                    steps_contact: 400 + i as u64,
+                    steps_relaxation: 300,
                 }
             })
             .collect()
@@ -549,7 +571,7 @@ mod tests {
         // Columns added later come after the older ones, so readers by position keep working.
         let pos = |n: &str| h.iter().position(|c| c == n).unwrap();
         assert!(pos("cumulative_eroded_mass_kg") < pos("lost_domain_mass_kg"));
-        assert_eq!(h.last().map(String::as_str), Some("timed_out"));
+        assert_eq!(h.last().map(String::as_str), Some("steps_relaxation"));
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {

@@ -181,6 +181,9 @@ pub fn impact_record(
         mean_stress_at_failure_pa: mean(dmg().map(|f| f.stress_at_failure)),
         friction_impulse_n_s: rec.tangential_impulse_vec.norm(),
         timed_out: cur.timed_out,
+        steps_approach: cur.steps[0],
+        steps_contact: cur.steps[1],
+        steps_relaxation: cur.steps[2],
     }
 }
 

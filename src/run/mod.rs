@@ -75,6 +75,10 @@ pub struct ImpactProgress {
     /// The sphere was taken away at `numerics.max_impact_time` rather than having left.
     #[serde(default)]
     pub timed_out: bool,
+    /// Steps of the approach (before the first contact), of the contact (until the sphere has
+    /// left) and of the relaxation.
+    #[serde(default)]
+    pub steps: [u64; 3],
     /// Failure records before the impact.
     pub failures_before: usize,
 }
@@ -306,6 +310,7 @@ impl Simulation {
             eroded_before: w.eroded_mass,
             lost_domain_before: w.lost_domain_mass,
             timed_out: false,
+            steps: [0; 3],
             failures_before: w.failures.len(),
         });
     }
@@ -318,6 +323,11 @@ impl Simulation {
         match cur.phase {
             Phase::Impact => {
                 let Some(sp) = w.sphere.as_ref() else { return false };
+                if cur.recorder.contact_start.is_none() && info.contacts == 0 {
+                    cur.steps[0] += 1;
+                } else {
+                    cur.steps[1] += 1;
+                }
                 let z_low = sp.position.z - sp.radius;
                 if info.contacts > 0 {
                     cur.recorder.note_first_contact(&sp.position, sp.radius, &info.normal_force_on_target);
@@ -354,6 +364,7 @@ impl Simulation {
                 false
             }
             Phase::Relax { until, quiet_since } => {
+                cur.steps[2] += 1;
                 let fraction = numerics.relaxation_energy_fraction;
                 let mut settled = false;
                 if fraction > 0.0 {

@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 pub struct SolverParams {
     /// Acoustic CFL number C in `Δt = C min Δxᵢ/(c_L + |uᵢ|)`. Default 0.3.
     pub cfl: f64,
-    /// Safety factor on the contact limit `2√(mᵢ/kᵢ)`. Default 0.3.
+    /// Safety factor on the contact limit `2√(mᵢ/kᵢ)`. Default 0.6 (the case default).
     pub contact_cfl: f64,
     /// Verlet skin as a fraction of the finest spacing. Default 0.3.
     pub skin_fraction: f64,
@@ -76,7 +76,7 @@ impl Default for SolverParams {
     fn default() -> Self {
         SolverParams {
             cfl: 0.3,
-            contact_cfl: 0.3,
+            contact_cfl: 0.6,
             skin_fraction: 0.3,
             reconstruct: true,
             curvature_clip: 1.0,
