@@ -19,7 +19,7 @@ use std::time::{Duration, Instant, SystemTime};
 
 const TINY: &str = include_str!("../cases/calibration/tiny-d2-d3.toml");
 const TWIN: &str = include_str!("../cases/calibration/tiny-twin-erosion.csv");
-const MEASURED: [(f64, f64); 2] = [(30.0, 7.83), (90.0, 78.5)];
+const MEASURED: [(f64, f64); 2] = [(30.0, 16.0), (90.0, 151.0)];
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("fvpm-calibrate-test-{}-{name}", std::process::id()));
@@ -102,7 +102,7 @@ fn a_tiny_calibration_writes_every_point_and_resumes_without_rerunning() {
     for (k, r) in rows[1..].iter().enumerate() {
         assert_eq!((r[0], r[1], r[8]), (k.to_string().as_str(), format!("eval-{k:03}").as_str(), "completed"));
         // The objective from the evaluation's own summaries: mean of ln²(max(s, floor)/m).
-        let floor = 1e-3 * 7.83;
+        let floor = 1e-3 * 16.0;
         let mut j = 0.0;
         for ((angle, m), (summary, column)) in MEASURED.iter().zip(summaries(&out, k).iter().zip([6, 7])) {
             let s = json(summary)["erosion_rate_mg_per_g"].as_f64().unwrap();

@@ -26,6 +26,12 @@ pub const MAX_LEVELS: u32 = 6;
 /// side.
 pub const CRATER_ALLOWANCE_DIAMETERS: f64 = 0.5;
 
+/// Crater depth allowance of the reach check, in erodent diameters (δ ≈ d/16, the deep indent of
+/// [`CRATER_ALLOWANCE_DIAMETERS`]): a sphere arriving at angle α reaches the floor of a pit that
+/// deep `δ/tan α` downstream of where its flight line crosses the original surface, so the reach
+/// grows by that drift at low angles (23 µm for a 100 µm sphere at 15°, 0 at 90°).
+pub const CRATER_DEPTH_ALLOWANCE_DIAMETERS: f64 = 1.0 / 16.0;
+
 /// Smallest finest-box depth, in finest spacings (the plastic zone below an indent must lie in
 /// the finest level).
 const MIN_FINE_DEPTH_LAYERS: f64 = 4.0;
@@ -105,13 +111,17 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     non_negative(file, "erodent.spot_diameter", e.spot_diameter)?;
     non_negative(file, "erodent.start_gap", e.start_gap)?;
 
-    // The finest box must hold every impact point plus a crater (target and erodent together).
-    let reach = e.spot_diameter + CRATER_ALLOWANCE_DIAMETERS * e.diameter;
+    // The finest box must hold every impact point plus a crater (target and erodent together),
+    // and at low angles the downstream drift of the contact into a pit.
+    let alpha = e.angle_deg.to_radians();
+    let drift = if e.angle_deg < 90.0 { CRATER_DEPTH_ALLOWANCE_DIAMETERS * e.diameter / alpha.tan() } else { 0.0 };
+    let reach = e.spot_diameter + CRATER_ALLOWANCE_DIAMETERS * e.diameter + drift;
     if t.fine_width < reach * (1.0 - GEOMETRY_SLACK) {
         return err(
             "target.fine_width",
             format!(
-                "smaller than the erodent's reach (spot_diameter + {CRATER_ALLOWANCE_DIAMETERS} x diameter = {} m), got {} m",
+                "smaller than the erodent's reach (spot_diameter + {CRATER_ALLOWANCE_DIAMETERS} x diameter + \
+                 downstream drift diameter/16/tan(angle) = {} m), got {} m",
                 fmt_num(reach),
                 fmt_num(t.fine_width)
             ),
@@ -251,9 +261,19 @@ mod tests {
 
     #[test]
     fn finest_box_must_exceed_the_erodent_reach() {
-        // Default reach: 4e-5 + 0.5 * 1e-4 = 9e-5 m.
-        assert_eq!(key_of(|c| c.target.fine_width = 9.0e-5), None);
-        assert_eq!(key_of(|c| c.target.fine_width = 8.9e-5), Some("target.fine_width".to_owned()));
+        // Default reach at 45°: 4e-5 + 0.5 * 1e-4 + 1e-4/16/tan 45° = 9.625e-5 m.
+        assert_eq!(key_of(|c| c.target.fine_width = 9.625e-5), None);
+        assert_eq!(key_of(|c| c.target.fine_width = 9.6e-5), Some("target.fine_width".to_owned()));
+        // At 90° no drift: 9e-5 m; at 5° the drift is 71 µm and the default 120 µm box is too small.
+        assert_eq!(
+            key_of(|c| {
+                c.erodent.angle_deg = 90.0;
+                c.target.fine_width = 9.0e-5
+            }),
+            None
+        );
+        assert_eq!(key_of(|c| c.erodent.angle_deg = 5.0), Some("target.fine_width".to_owned()));
+        assert_eq!(key_of(|c| c.erodent.angle_deg = 15.0), None, "the study's lowest angle fits the default box");
         assert_eq!(key_of(|c| c.erodent.diameter = 2.0e-4), Some("target.fine_width".to_owned()));
         assert_eq!(
             key_of(|c| {

@@ -96,7 +96,11 @@ fn material_lines(
     vec![
         format!("particles per level (exact) {counts:?}, total {total}"),
         format!("c_L = {c_l:.1} m/s; acoustic time step {dt:.3e} s (cfl {})", case.numerics.cfl),
-        format!("expected steps per impact ≈ {:.0} (approach + Hertz contact {tc:.3e} s + relaxation)", t_imp / dt),
+        format!(
+            "expected steps per impact ≤ {:.0} (approach + Hertz contact {tc:.3e} s + relaxation of at most \
+             relaxation_time; it ends earlier once the target is quiet, relaxation_energy_fraction)",
+            t_imp / dt
+        ),
     ]
 }
 
