@@ -48,7 +48,16 @@ fn shipped_sweeps_expand_to_the_study() {
     let angle = load("angle-curve.toml");
     assert_eq!(angle.cases.len(), 15);
     assert_eq!(angle.cases[0].name, "target.model=linear-hardening,erodent.angle_deg=15");
-    assert_eq!(load("friction.toml").cases.len(), 30);
+    // The study's model curves are frictionless and its erodent translates.
+    assert!(angle.cases.iter().all(|c| c.case.erodent.friction == 0.0 && !c.case.erodent.rotation));
+    // Fig. 6: μ ∈ {0, 0.25, 0.5, 1.0} for C-S and J-C at five angles.
+    let friction = load("friction.toml");
+    assert_eq!(friction.cases.len(), 40);
+    let mut mus: Vec<f64> = friction.cases.iter().map(|c| c.case.erodent.friction).collect();
+    mus.dedup();
+    mus.sort_by(f64::total_cmp);
+    mus.dedup();
+    assert_eq!(mus, [0.0, 0.25, 0.5, 1.0]);
     let sets = load("damage-sets.toml");
     assert_eq!(sets.cases.len(), 20);
     // Set C (index 3) at 90°: D2 = 0.20, D3 = 1.5.

@@ -179,7 +179,10 @@ fn resume_from_a_foreign_hdf5_file_exits_2() {
         };
         let fmt: hdf5::types::VarLenUnicode = "fvpm-checkpoint".parse().unwrap_or_default();
         let a = f.new_attr::<hdf5::types::VarLenUnicode>().create("format").and_then(|a| a.write_scalar(&fmt));
-        let v = f.new_attr::<i64>().create("version").and_then(|a| a.write_scalar(&1i64));
+        let v = f
+            .new_attr::<i64>()
+            .create("version")
+            .and_then(|a| a.write_scalar(&fvpm::io::checkpoint::CHECKPOINT_VERSION));
         assert!(a.is_ok() && v.is_ok(), "cannot write attributes: {a:?} {v:?}");
     }
     let r = fvpm(&["run", TINY2, "--out", &s(&dir), "--resume"]);

@@ -27,6 +27,7 @@ fn particle_forced_to_damage_one_is_removed_without_mass_loss_nan_or_stress_shoc
         .unwrap();
     let id = w.particles.id[target];
     let n0 = w.particles.len();
+    let m_target = w.particles.mass[target];
     w.particles.plastic[target].damage = 1.0;
     let dt = s.stable_dt(&w);
     let info = s.step(&mut w, dt).expect("step");
@@ -35,7 +36,7 @@ fn particle_forced_to_damage_one_is_removed_without_mass_loss_nan_or_stress_shoc
     assert!(!w.particles.id.contains(&id));
     let book = w.particles.total_mass() + w.eroded_mass;
     assert!((book - m0).abs() <= 1e-14 * m0, "remaining + eroded = {book:e} vs initial {m0:e}");
-    assert!(w.eroded_mass > 0.0 && w.eroded_mass < 1.0e-3 * m0);
+    assert_eq!(w.eroded_mass, m_target, "the eroded mass is the removed particle's mass");
     assert_eq!(w.failures.len(), 1);
     // The neighbours keep their density, so no tension pulse follows.
     let mut worst = 0.0f64;

@@ -198,6 +198,12 @@ fn a_failing_case_is_recorded_and_the_others_still_run() {
     assert!(rows[1].starts_with("\"target.material=no-such-alloy,erodent.angle_deg=90\",no-such-alloy,90,"), "{csv}");
     assert!(rows[1].ends_with(",failed"), "{csv}");
     assert!(rows[2].ends_with(",completed"), "{csv}");
+    // The case that failed before its run began still has a summary that says why.
+    let sweep = load_sweep(&sweep_path).unwrap();
+    let failed = read_summary(&out.join(&sweep.cases[0].name)).expect("a failed case has a summary");
+    assert_eq!(failed.status, RunStatus::Failed);
+    let why = failed.failure_reason.unwrap_or_default();
+    assert!(why.contains("no-such-alloy"), "failure reason {why:?}");
     // Bad input is still exit 2, with nothing run.
     let bad = sweep_file(&dir, &TINY.replace("values = [45, 90]", "values = [45, 95]"));
     let out_bad = dir.join("bad");
@@ -213,4 +219,25 @@ fn assign_cases_splits_a_sweep_round_robin() {
     let mut all: Vec<usize> = (0..3).flat_map(|r| assign_cases(20, r, 3)).collect();
     all.sort_unstable();
     assert_eq!(all, (0..20).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_case_whose_checkpoint_cannot_be_written_ends_failed_with_a_summary_saying_why() {
+    // An output that cannot be written (here `checkpoint.h5` is a folder, so the atomic rename
+    // onto it fails at the end of the first impact) stops the case; its folder must still hold
+    // a `failed` summary with the reason, not only `case.toml` and `fields.vtkhdf`.
+    let (sweep_path, _) = reference();
+    let sweep = load_sweep(sweep_path).unwrap();
+    let out = scratch("unwritable").join("out");
+    let name = &sweep.cases[0].name;
+    std::fs::create_dir_all(out.join(name).join("checkpoint.h5").join("blocker")).unwrap();
+    let mut opts = SweepOptions::new(&out, sweep_path, 1);
+    opts.verbosity = -1;
+    let report = run_sweep(&sweep, &opts).unwrap();
+    assert!(matches!(report.outcomes[0], CaseOutcome::Failed(_)), "{:?}", report.outcomes[0]);
+    let s = read_summary(&out.join(name)).expect("summary.json of the failed case");
+    assert_eq!(s.status, RunStatus::Failed);
+    let why = s.failure_reason.unwrap_or_default();
+    assert!(why.contains("checkpoint"), "failure reason {why:?}");
+    assert!(matches!(report.outcomes[1], CaseOutcome::Completed { .. }), "the other cases still run");
 }

@@ -208,6 +208,43 @@ pub fn read_summary(dir: &Path) -> Result<Summary, IoError> {
     serde_json::from_str(&text).map_err(|e| IoError::new(&path, format!("invalid summary: {e}")))
 }
 
+impl Summary {
+    /// The `failed` summary of a run that stopped before it could write one itself (it could
+    /// not be prepared, or it panicked): the reason, the case and model, and zeros elsewhere.
+    pub fn failed_before_start(case: &str, model: &str, reason: &str) -> Summary {
+        Summary {
+            status: RunStatus::Failed,
+            failure_reason: Some(reason.to_owned()),
+            case: case.to_owned(),
+            material: String::new(),
+            model: model.to_owned(),
+            n_particles: 0,
+            n_impacts: 0,
+            initial_target_mass_kg: 0.0,
+            target_mass_kg: 0.0,
+            erodent_mass_kg: 0.0,
+            eroded_mass_kg: 0.0,
+            lost_domain_mass_kg: 0.0,
+            erosion_rate_mg_per_g: 0.0,
+            erosion_rate_ci95_mg_per_g: 0.0,
+            steady: false,
+            steady_from_impact: None,
+            mean_plastic_work_density_at_failure_j_per_m3: None,
+            mean_ultimate_stress_pa: None,
+            mean_failure_plastic_strain: None,
+            mean_stress_at_failure_pa: None,
+            timed_out_impacts: 0,
+            failures_at_strain_floor: 0,
+            steps: 0,
+            wall_time_s: 0.0,
+            particle_steps_per_s: 0.0,
+            threads: 0,
+            ale_diffusion_j: 0.0,
+            impacts: Vec::new(),
+        }
+    }
+}
+
 /// Column names of `impacts.csv`, in order.
 pub fn impacts_csv_header() -> Vec<String> {
     let mut h = vec!["index".to_string()];

@@ -171,7 +171,7 @@ impl CellList {
             acc += c;
             out.ptr.push(acc);
         }
-        out.index.resize(acc as usize, 0);
+        super::resize_with_slack(&mut out.index, acc as usize, 0);
         let ptr = &out.ptr;
         let idx = SyncSlice::new(&mut out.index);
         (0..n).into_par_iter().for_each(|i| {

@@ -45,7 +45,7 @@ impl NeighbourCsr {
     /// Fills `mirror` from `ptr` and `index` (binary search in the sorted rows).
     pub fn compute_mirror(&mut self) {
         let n = self.n();
-        self.mirror.resize(self.index.len(), 0);
+        resize_with_slack(&mut self.mirror, self.index.len(), 0);
         let ptr = &self.ptr;
         let index = &self.index;
         let mirror = crate::par::SyncSlice::new(&mut self.mirror);
@@ -155,6 +155,16 @@ impl NeighbourSearch {
     }
 }
 
+/// `v.resize(len, value)`, but when the vector must grow it takes a quarter more capacity than
+/// needed: a neighbour list grows by a few per cent while a sphere indents the target, and
+/// without slack every such step would reallocate (the step is meant not to allocate).
+pub(crate) fn resize_with_slack<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
+    if len > v.capacity() {
+        v.reserve_exact(len + len / 4 - v.len());
+    }
+    v.resize(len, value);
+}
+
 /// Largest |x − x_ref| over all particles (exact max, order-independent).
 pub fn max_displacement(reference: &[Vec3], positions: &[Vec3]) -> f64 {
     reference.par_iter().zip(positions.par_iter()).map(|(a, b)| (a - b).norm()).reduce(|| 0.0, f64::max)
@@ -201,7 +211,7 @@ pub fn filter_exact(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], counts: &mut Vec
         acc += c;
         out.ptr.push(acc);
     }
-    out.index.resize(acc as usize, 0);
+    resize_with_slack(&mut out.index, acc as usize, 0);
     let ptr = &out.ptr;
     let idx = crate::par::SyncSlice::new(&mut out.index);
     (0..n).into_par_iter().for_each(|i| {

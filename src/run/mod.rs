@@ -143,6 +143,8 @@ pub struct Simulation {
     pub verbosity: i8,
     /// Stop after this many steps in this session (tests of interruption), if set.
     pub max_steps: Option<u64>,
+    /// The failure being returned was already written to `summary.json`.
+    pub failure_reported: bool,
 }
 
 /// How a call to [`Simulation::run`] ended.
@@ -156,8 +158,25 @@ pub enum RunOutcome {
 
 impl Simulation {
     /// Runs (or continues) the impact loop.
+    ///
+    /// Every way out leaves a `summary.json`: an error that the loop did not already report
+    /// (an output file that cannot be written, say) is written as a `failed` summary with its
+    /// reason before it is returned.
     pub fn run(&mut self) -> Result<RunOutcome, FvpmError> {
         let start = Instant::now();
+        let mut particle_steps = 0f64;
+        self.failure_reported = false;
+        let result = self.run_impacts(start, &mut particle_steps);
+        if let Err(e) = &result {
+            if !self.failure_reported {
+                // Best effort: the error being returned is the one to report.
+                let _ = self.write_summary(RunStatus::Failed, Some(e.to_string()), start, particle_steps);
+            }
+        }
+        result
+    }
+
+    fn run_impacts(&mut self, start: Instant, particle_steps: &mut f64) -> Result<RunOutcome, FvpmError> {
         let mut fields = if self.out.fields().exists() && self.state.world.steps > 0 {
             let mut w = VtkHdfWriter::open_append(&self.out.fields())?;
             w.truncate_after_time(self.state.world.time)?;
@@ -174,7 +193,6 @@ impl Simulation {
         let n_impacts = self.case.erodent.impacts as usize;
         let mut progress = crate::cli::progress::Progress::new(self.verbosity, n_impacts);
         let mut session_steps = 0u64;
-        let mut particle_steps = 0f64;
         loop {
             if self.state.current.is_none() {
                 let next = self.state.impacts.len();
@@ -192,7 +210,7 @@ impl Simulation {
                 if self.solver.params.geometry_tolerance == 0.0 || self.state.current.is_none() {
                     self.write_checkpoint(start)?;
                 }
-                self.write_summary(RunStatus::Running, None, start, particle_steps)?;
+                self.write_summary(RunStatus::Running, None, start, *particle_steps)?;
                 return Ok(RunOutcome::Interrupted);
             }
             let dt = self.solver.stable_dt(&self.state.world);
@@ -202,17 +220,19 @@ impl Simulation {
                 Err(e) => {
                     let reason = e.to_string();
                     let _ = self.write_checkpoint(start);
-                    self.write_summary(RunStatus::Failed, Some(reason.clone()), start, particle_steps)?;
+                    self.failure_reported = true;
+                    self.write_summary(RunStatus::Failed, Some(reason.clone()), start, *particle_steps)?;
                     return Err(FvpmError::Run(reason));
                 }
             };
             if let Some(reason) = self.energy_gain() {
                 let _ = self.write_checkpoint(start);
-                self.write_summary(RunStatus::Failed, Some(reason.clone()), start, particle_steps)?;
+                self.failure_reported = true;
+                self.write_summary(RunStatus::Failed, Some(reason.clone()), start, *particle_steps)?;
                 return Err(FvpmError::Run(reason));
             }
             session_steps += 1;
-            particle_steps += n;
+            *particle_steps += n;
             self.state.steps_since_frame += 1;
             let interval = self.case.numerics.output_interval;
             if interval > 0 && self.state.steps_since_frame >= interval {
@@ -233,19 +253,19 @@ impl Simulation {
                 }
                 self.restart_solver();
                 self.write_checkpoint(start)?;
-                self.write_summary(RunStatus::Running, None, start, particle_steps)?;
+                self.write_summary(RunStatus::Running, None, start, *particle_steps)?;
                 progress.impact_done(self.state.impacts.last());
             }
         }
         self.write_checkpoint(start)?;
-        self.write_summary(RunStatus::Completed, None, start, particle_steps)?;
+        self.write_summary(RunStatus::Completed, None, start, *particle_steps)?;
         progress.finish();
         if self.verbosity > 0 {
             let t = &self.solver.times;
             eprintln!(
                 "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3} ale {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
                 t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal, t.ale,
-                self.solver.geometry_evaluation_ratio(), particle_steps / start.elapsed().as_secs_f64()
+                self.solver.geometry_evaluation_ratio(), *particle_steps / start.elapsed().as_secs_f64()
             );
         }
         Ok(RunOutcome::Completed)

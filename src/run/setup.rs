@@ -181,6 +181,7 @@ pub fn prepare(
         stop,
         verbosity,
         max_steps: None,
+        failure_reported: false,
     })
 }
 

@@ -472,6 +472,21 @@ fn run_one(
             CaseOutcome::Failed(format!("solver panicked: {msg}"))
         }
     };
+    if let CaseOutcome::Failed(reason) = &outcome {
+        // A case never ends without a summary that says why: a run that failed inside its loop
+        // wrote one itself; one that could not be prepared, or panicked, gets it here.
+        let written = read_summary(&dir).is_ok_and(|s| s.status == RunStatus::Failed);
+        if !written {
+            let label = case_label(opts, sc);
+            let s = Summary::failed_before_start(&label, case.model_name(), reason);
+            if let Err(e) = std::fs::create_dir_all(&dir)
+                .map_err(|e| e.to_string())
+                .and_then(|_| crate::io::summary::write_summary(&dir, &s).map_err(|e| e.to_string()))
+            {
+                log_line!("{tag}: cannot write its failed summary: {e}");
+            }
+        }
+    }
     if opts.verbosity >= 0 {
         match &outcome {
             CaseOutcome::Completed { wall_s, .. } => {

@@ -778,9 +778,11 @@ impl Solver {
                 info.normal_force_on_target += fnv;
                 world.energy.contact_work += f.dot(&p.velocity[i]) * dt;
             }
-            // Springs of the particles in contact now, sorted by id for the next step's lookup.
+            // Springs of the particles in contact now, sorted by id for the next step's lookup
+            // (copied, not swapped: each buffer then only grows when the contact count does).
             self.ws.springs.sort_unstable_by_key(|s| s.0);
-            std::mem::swap(&mut world.friction_springs, &mut self.ws.springs);
+            world.friction_springs.clear();
+            world.friction_springs.extend_from_slice(&self.ws.springs);
             info.contacts = self.ws.contact_force.len() as u32;
             info.contact_force = world.sphere_force;
         }
