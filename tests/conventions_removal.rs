@@ -225,8 +225,8 @@ fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_a
     }
     s.step(&mut w, tiny).expect("step");
     let mut worst = 0.0f64;
-    for i in 0..p_before.len() {
-        let rel = (w.particles.pressure[i] - p_before[i]).abs() / p_before[i].abs().max(1e6);
+    for (p_now, p_then) in w.particles.pressure.iter().zip(&p_before) {
+        let rel = (p_now - p_then).abs() / p_then.abs().max(1e6);
         worst = worst.max(rel);
     }
     eprintln!("VERIFY name=conventions.no_pressure_jump_at_reevaluation measured={worst:e} expected=0 tolerance=1e-9 unit=– cmp=le test=an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_at_rest");

@@ -154,7 +154,10 @@ impl Damage {
     /// (only J-C has a floor that physical states reach).
     pub fn at_floor(&self, triaxiality: f64, eqps_rate: f64) -> bool {
         match self {
-            Damage::JohnsonCook(d) => !(d.raw_failure_strain(triaxiality, eqps_rate) > d.min_failure_strain),
+            // A NaN raw value also takes the floor (see `failure_strain`).
+            Damage::JohnsonCook(d) => {
+                d.failure_strain(triaxiality, eqps_rate) != d.raw_failure_strain(triaxiality, eqps_rate)
+            }
             _ => false,
         }
     }
