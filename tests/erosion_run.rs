@@ -36,5 +36,40 @@ fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
     for (k, (a, b)) in rows.iter().zip(&s.impacts).enumerate() {
         assert_eq!(a, b, "impact {k}: impacts.csv and summary.json differ");
     }
+    // Eroded mass is the removed particles' mass: whole particles of the two levels' masses
+    // ρ₀(Δx)³ and ρ₀(2Δx)³ (to the density change of their last step); the lost-domain
+    // diagnostic is a fraction of it.
+    let removed: usize = rows.iter().map(|r| r.failed_particles).sum();
+    let m_fine = 4428.0 * 1.0e-5f64.powi(3);
+    assert!(
+        s.eroded_mass_kg >= 0.9 * removed as f64 * m_fine && s.eroded_mass_kg <= 1.1 * 8.0 * removed as f64 * m_fine,
+        "eroded {:e} kg for {removed} particles of {m_fine:e} kg",
+        s.eroded_mass_kg
+    );
+    assert!(
+        s.lost_domain_mass_kg < s.eroded_mass_kg,
+        "lost-domain {:e} vs eroded {:e}",
+        s.lost_domain_mass_kg,
+        s.eroded_mass_kg
+    );
+    // Where each impact first touched and at what local angle: 45° on the flat first impact, and
+    // every first contact inside the impact spot plus a crater radius, at a local angle in (0, 90].
+    let first = &rows[0];
+    assert!((first.local_angle_deg - 45.0).abs() < 5.0, "local angle of the first impact {}", first.local_angle_deg);
+    for r in &rows {
+        let [x, y, _] = r.contact_point_m;
+        let [px, py, _] = r.point_m;
+        let off = ((x - px).powi(2) + (y - py).powi(2)).sqrt();
+        assert!(off < 50e-6, "impact {}: first contact {off:e} m from its aim point", r.index);
+        assert!(
+            r.local_angle_deg > 0.0 && r.local_angle_deg <= 90.0,
+            "impact {}: local angle {}",
+            r.index,
+            r.local_angle_deg
+        );
+        assert!(r.steps_approach + r.steps_contact + r.steps_relaxation > 0);
+    }
+    let steps: u64 = rows.iter().map(|r| r.steps_approach + r.steps_contact + r.steps_relaxation).sum();
+    assert_eq!(steps, s.steps, "the steps by phase add up to the run's steps");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -916,3 +916,65 @@ impl Solver {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::{library, ModelName};
+
+    #[test]
+    fn the_dissipation_book_sums_each_pair_once_whatever_the_lower_slots_held() {
+        // pair_power is written only in the upper slot of each pair; the lower slots must be
+        // zeroed, or a neighbour list rewritten under them leaves stale powers in the book.
+        let text = library::embedded_material("ti-6al-4v").expect("material");
+        let mat = library::load_material_str(text, "ti-6al-4v.toml", ModelName::JohnsonCook, &toml::Table::new())
+            .expect("material");
+        let dx = 5e-6;
+        let mut p = Particles::default();
+        let mut id = 0;
+        for k in 0..4 {
+            for j in 0..4 {
+                for i in 0..4 {
+                    p.push(id, 0, Vec3::new(i as f64, j as f64, k as f64) * dx, dx, 1.05 * dx);
+                    p.velocity[id as usize] = Vec3::new(((i * 7 + j * 3 + k) % 5) as f64 - 2.0, 0.5, -0.25);
+                    id += 1;
+                }
+            }
+        }
+        let mut world = World { particles: p, ..Default::default() };
+        let contact = ContactParams {
+            penalty_factor: 1.0,
+            effective_modulus: 1e11,
+            friction: 0.0,
+            tangential_stiffness_ratio: 0.8,
+            rotation: false,
+        };
+        let mut s =
+            Solver::new(SolverParams { gravity: Vec3::zeros(), ..Default::default() }, mat, contact, &mut world);
+        // Garbage where the previous step's lists would have left values.
+        s.ws.pair_power = vec![[1e30, -1e30]; 100_000];
+        let dt = s.stable_dt(&world);
+        let before = world.energy;
+        s.step(&mut world, dt).expect("step");
+        let nb = s.neighbours.exact();
+        let pw = &s.ws.pair_power;
+        let mut upper = [0.0f64; 2];
+        for i in 0..nb.n() {
+            for sl in nb.range(i) {
+                if (nb.index[sl] as usize) < i {
+                    assert_eq!(pw[sl], [0.0, 0.0], "lower slot {sl} of particle {i} keeps a stale power");
+                } else {
+                    upper[0] += pw[sl][0];
+                    upper[1] += pw[sl][1];
+                }
+            }
+        }
+        let booked = world.energy.flux_dissipation - before.flux_dissipation;
+        assert!(booked.is_finite() && booked.abs() < 1e-3, "dissipation booked {booked:e} J");
+        assert!(
+            (booked + dt * upper[0]).abs() <= 1e-12 * (dt * upper[0]).abs().max(1e-30),
+            "{booked:e} vs {:e}",
+            -dt * upper[0]
+        );
+    }
+}
