@@ -142,7 +142,7 @@ fn a_chip_hanging_by_a_sliver_of_support_overlap_is_detached_and_booked_as_erode
         .filter(|&sl| (nb.index[sl] as usize) < n - 2)
         .map(|sl| s.geometry.beta(nb, sl).norm() / (dx * dx))
         .fold(0.0, f64::max);
-    println!("largest chip–block |β|/Δx² = {sliver:.4e}");
+    eprintln!("largest chip–block |β|/Δx² = {sliver:.4e}");
     assert!(sliver < s.params.connection_area_fraction, "sliver |β|/Δx² = {sliver:.3e}");
     let connected = removal::connected_to_base(&s, &w.particles);
     assert!(!connected[chip[0]] && !connected[chip[1]], "the chip is detached");
@@ -174,7 +174,7 @@ fn an_intact_lattice_is_connected_through_its_face_edge_and_corner_pairs_but_not
     let (near_lo, _) = beta_range(&s, &w, dx, 1..=3);
     let (_, far_hi) = beta_range(&s, &w, dx, 4..=4);
     let f = s.params.connection_area_fraction;
-    println!("|β|/Δx²: nearest pairs ≥ {near_lo:.4}, (2,0,0) pairs ≤ {far_hi:.4}, threshold {f}");
+    eprintln!("|β|/Δx²: nearest pairs ≥ {near_lo:.4}, (2,0,0) pairs ≤ {far_hi:.4}, threshold {f}");
     assert!(far_hi < f && f < near_lo, "threshold {f} must lie in ({far_hi:.4}, {near_lo:.4})");
     assert!(removal::connected_to_base(&s, &w.particles).iter().all(|&c| c));
 }
@@ -217,7 +217,7 @@ fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_a
     let drift =
         (0..amortised.len()).map(|i| ((w.particles.volume[i] - amortised[i]) / amortised[i]).abs()).fold(0.0, f64::max);
     let k = s.material.bulk_modulus();
-    println!("largest relative volume drift {drift:.3e} (a pressure jump of up to {:.3e} Pa unfolded)", drift * k);
+    eprintln!("largest relative volume drift {drift:.3e} (a pressure jump of up to {:.3e} Pa unfolded)", drift * k);
     assert!(drift > 1e-9, "the test needs drift to be meaningful: {drift:e}");
     removal::fold_volume_jumps(&mut w.particles, &amortised);
     for v in w.particles.velocity.iter_mut() {
