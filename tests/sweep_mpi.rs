@@ -238,8 +238,8 @@ fn an_mpi_sweep_stopped_by_sigterm_resumes_to_the_same_table() {
 #[test]
 fn a_case_failing_on_rank_1_is_in_rank_0s_table_and_fails_mpirun() {
     let dir = scratch("fail");
-    // Case 1 (rank 1's) names a material that does not exist: it fails when it starts, before it
-    // writes any summary, so only rank 1 knows about it until the flags are combined.
+    // Case 1 (rank 1's) names a material that does not exist: it fails when it starts, before its
+    // run exists; rank 1 writes its failed summary and the flags tell rank 0 about it.
     let base = TINY.split("[[axis]]").next().unwrap();
     let text = format!(
         "{base}[[axis]]\nkey = \"target.material\"\nvalues = [\"ti-6al-4v\", \"no-such-alloy\"]\n\n\
@@ -258,7 +258,11 @@ fn a_case_failing_on_rank_1_is_in_rank_0s_table_and_fails_mpirun() {
     assert!(rows[1].ends_with(",completed"), "{csv}");
     assert!(rows[2].starts_with("\"target.material=no-such-alloy,erodent.angle_deg=90\","), "{csv}");
     assert!(rows[2].ends_with(",failed"), "{csv}");
-    assert!(!out.join("target.material=no-such-alloy,erodent.angle_deg=90").join("summary.json").exists());
+    // The failed case's folder holds a `failed` summary that says why (written by rank 1).
+    let failed = fvpm::io::summary::read_summary(&out.join("target.material=no-such-alloy,erodent.angle_deg=90"))
+        .expect("a failed case has a summary");
+    assert_eq!(failed.status, fvpm::io::summary::RunStatus::Failed);
+    assert!(failed.failure_reason.unwrap_or_default().contains("no-such-alloy"));
 
     // Bad input: every rank rejects it before running anything; mpirun passes on exit code 2.
     let bad = write(&dir, "bad.toml", &TINY.replace("values = [45, 90]", "values = [45, 95]"));
