@@ -8,19 +8,17 @@ use fvpm::math::Vec3;
 use fvpm::particles::lattice::TargetSpec;
 use fvpm::solver::{Solver, SolverParams, World};
 
-/// Each particle's friction is at most μ times its own normal force, exactly. The impulses
-/// measured here are projections: J_n the vertical part of the normal forces, J_t the horizontal
-/// part of the friction. Over an indented contact the normals tilt by up to a/R (≈ 0.15 here),
-/// so in full sliding the projected ratio may exceed μ by O((a/R)²) ≈ 2 %: measured 3×10⁻⁴ for a
-/// spinning and 1.6×10⁻³ for a translating sphere at 20 m/s, 30°, μ = 0.3.
-const PROJECTION_TOL: f64 = 1e-2;
-
 struct Outcome {
     v_in: Vec3,
     v_out: Vec3,
     spin: Vec3,
     normal_impulse: f64,
     tangential_impulse: Vec3,
+    /// ∫Σᵢ fₙ,ᵢ dt and ∫Σᵢ |f_t,ᵢ| dt (N s): each particle's friction is at most μ times its own
+    /// normal force, so these obey the Coulomb bound exactly. The projected impulses above
+    /// (vertical normal, horizontal friction) differ from them by the tilt of the normals over
+    /// the indent, O((a/R)²).
+    magnitude_impulses: [f64; 2],
     momentum_error: f64,
     mass: f64,
     radius: f64,
@@ -62,12 +60,15 @@ fn oblique_with(speed: f64, angle_deg: f64, mu: f64, rotation: bool, cfl: f64) -
     w.sphere = Some(sphere);
     let p0 = w.particles.total_momentum() + v_in * m_s;
     let (mut jn, mut jt, mut touched, mut free) = (0.0, Vec3::zeros(), false, 0);
+    let mut jm = [0.0f64; 2];
     for _ in 0..20_000 {
         let dt = s.stable_dt(&w);
         let info = s.step(&mut w, dt).expect("step");
         let ft = info.friction_force;
         jn += (info.contact_force.z - ft.z) * dt;
         jt += Vec3::new(ft.x, ft.y, 0.0) * dt;
+        jm[0] += info.contact_force_magnitudes[0] * dt;
+        jm[1] += info.contact_force_magnitudes[1] * dt;
         touched |= info.contacts > 0;
         free = if touched && info.contacts == 0 { free + 1 } else { 0 };
         if free > 20 {
@@ -83,6 +84,7 @@ fn oblique_with(speed: f64, angle_deg: f64, mu: f64, rotation: bool, cfl: f64) -
         spin: sp.angular_velocity,
         normal_impulse: jn,
         tangential_impulse: jt,
+        magnitude_impulses: jm,
         momentum_error: (p1 - p0).norm() / scale,
         mass: m_s,
         radius: r,
@@ -115,11 +117,8 @@ fn friction_impulse_is_bounded_by_mu_times_normal_impulse_and_spins_a_rotating_s
     let jt = o.tangential_impulse.norm();
     eprintln!("mu={mu}: J_t {jt:.3e}, mu J_n {:.3e}, spin {:?}", mu * o.normal_impulse, o.spin);
     assert!(o.normal_impulse > 0.0);
-    assert!(
-        jt <= mu * o.normal_impulse * (1.0 + PROJECTION_TOL),
-        "tangential impulse {jt:e} > μ J_n = {:e}",
-        mu * o.normal_impulse
-    );
+    let [jn_abs, jt_abs] = o.magnitude_impulses;
+    assert!(jt_abs <= mu * jn_abs * (1.0 + 1e-12), "friction impulse {jt_abs:e} > μ Σfₙ impulse {:e}", mu * jn_abs);
     // Friction slows the sphere tangentially by J_t/m ...
     let dvt = o.v_in.x - o.v_out.x;
     assert!(dvt > 0.0, "friction must slow the tangential motion");
@@ -140,12 +139,9 @@ fn a_translating_sphere_does_not_spin_and_friction_slows_it_as_mu_times_the_norm
     let jt = o.tangential_impulse.norm();
     eprintln!("translating, mu={mu}: J_t {jt:.4e}, mu J_n {:.4e}, spin {:?}", mu * o.normal_impulse, o.spin);
     assert_eq!(o.spin.norm(), 0.0, "a translating sphere keeps ω = 0");
-    assert!(
-        jt <= mu * o.normal_impulse * (1.0 + PROJECTION_TOL),
-        "J_t {jt:.5e} vs μ J_n {:.5e}",
-        mu * o.normal_impulse
-    );
-    assert!(jt >= 0.97 * mu * o.normal_impulse, "sliding: J_t {jt:.4e} vs μ J_n {:.4e}", mu * o.normal_impulse);
+    let [jn_abs, jt_abs] = o.magnitude_impulses;
+    assert!(jt_abs <= mu * jn_abs * (1.0 + 1e-12), "Σ|f_t| impulse {jt_abs:.5e} vs μ Σfₙ impulse {:.5e}", mu * jn_abs);
+    assert!(jt_abs >= 0.97 * mu * jn_abs, "sliding: Σ|f_t| impulse {jt_abs:.4e} vs μ Σfₙ impulse {:.4e}", mu * jn_abs);
     let dvt = o.v_in.x - o.v_out.x;
     // The rest of the slow-down is the horizontal part of the tilted normal forces (ploughing):
     // 1.6 % of m v_t without friction (test above), ≈ 4 % of J_t here.

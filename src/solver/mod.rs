@@ -197,6 +197,9 @@ pub struct StepInfo {
     /// Sum of the normal contact forces on the target particles (N): its direction is the
     /// force-weighted contact normal, pointing from the sphere into the target.
     pub normal_force_on_target: Vec3,
+    /// Σᵢ fₙ,ᵢ and Σᵢ |f_t,ᵢ| over the particles in contact (N): Coulomb bounds every term,
+    /// |f_t,ᵢ| ≤ μ fₙ,ᵢ, so also the sums.
+    pub contact_force_magnitudes: [f64; 2],
     /// Particles removed at the end of the step.
     pub removed: u32,
     /// Whether the neighbour candidates were rebuilt.
@@ -776,6 +779,8 @@ impl Solver {
                 world.sphere_torque -= lever.cross(&f);
                 info.friction_force -= ft;
                 info.normal_force_on_target += fnv;
+                info.contact_force_magnitudes[0] += fnv.norm();
+                info.contact_force_magnitudes[1] += ft.norm();
                 world.energy.contact_work += f.dot(&p.velocity[i]) * dt;
             }
             // Springs of the particles in contact now, sorted by id for the next step's lookup
@@ -909,11 +914,15 @@ impl Solver {
     /// Elastic energy Σ (Vᵢ − V̂ᵢ)(s:s/4G + p²/2K) over the material volumes (J), fixed order.
     pub fn elastic_energy(&self, world: &World) -> f64 {
         let p = &world.particles;
+        crate::par::chunked_sum(p.len(), |i| self.particle_elastic_energy(p, i))
+    }
+
+    /// Elastic energy of particle `i`, `(Vᵢ − V̂ᵢ)(sᵢ:sᵢ/4G + pᵢ²/2K)` (J).
+    #[inline]
+    pub fn particle_elastic_energy(&self, p: &Particles, i: usize) -> f64 {
         let (g, k) = (self.material.shear_modulus(), self.material.bulk_modulus());
-        crate::par::chunked_sum(p.len(), |i| {
-            p.material_volume(i)
-                * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k))
-        })
+        p.material_volume(i)
+            * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k))
     }
 }
 

@@ -94,7 +94,7 @@ pub fn fold_volume_jumps(p: &mut Particles, old_volume: &[f64]) {
 /// of the survivors into their void volumes (module docs).
 #[allow(clippy::needless_range_loop)] // several SoA arrays are indexed together
 fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool) {
-    let (g, k) = (solver.material.shear_modulus(), solver.material.bulk_modulus());
+    let g = solver.material.shear_modulus();
     let p = &world.particles;
     // Surviving neighbours of removed particles (for the lost-domain diagnostic).
     let mut beside = vec![false; p.len()];
@@ -113,9 +113,8 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
             let st = p.plastic[i];
             removed_mass += p.mass[i];
             removed_domain += p.density[i] * p.volume[i];
-            let elastic = p.material_volume(i)
-                * (p.stress_dev[i].double_dot(&p.stress_dev[i]) / (4.0 * g) + p.pressure[i].powi(2) / (2.0 * k));
-            world.energy.removed += 0.5 * p.mass[i] * p.velocity[i].norm_squared() + elastic;
+            world.energy.removed +=
+                0.5 * p.mass[i] * p.velocity[i].norm_squared() + solver.particle_elastic_energy(p, i);
             world.failures.push(FailureRecord {
                 id: p.id[i],
                 eroded_mass: p.mass[i],
