@@ -47,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     if not groups:
         raise SystemExit(f"{a.sweep_csv}: no completed case to plot")
 
+    if not any(sp.num(r["erosion_rate_mg_per_g"]) > 0 for r in t.rows):
+        raise SystemExit(f"{a.sweep_csv}: no completed case with a positive erosion rate (nothing to draw on log axes)")
     fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
     rows = []
     for i, (label, g) in enumerate(groups.items()):

@@ -100,3 +100,71 @@ fn built_in_quickstart_is_the_shipped_file() {
     let shipped = std::fs::read_to_string(cases_dir().join("quickstart.toml")).unwrap_or_default();
     assert_eq!(fvpm::case::QUICKSTART, shipped);
 }
+
+/// The study's sweeps (`cases/study/*.toml`, run by `scripts/reproduce-study`): no case is run
+/// twice across them (postprocess/study.py merges shared runs), every case stops at its first
+/// steady verdict, and the first cases of each, as many as the script's first pass runs, are the
+/// issue's "first complete set".
+#[test]
+fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
+    let dir = cases_dir().join("study");
+    let script =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/reproduce-study")).unwrap();
+    let first_pass = script.lines().find(|l| l.contains("for s in models:")).expect("the script's first pass");
+    let first: Vec<(String, usize)> = first_pass
+        .split_whitespace()
+        .filter_map(|w| w.split_once(':'))
+        .filter_map(|(n, k)| Some((n.to_owned(), k.trim_end_matches(';').parse().ok()?)))
+        .collect();
+    let mut all = Vec::new();
+    let mut first_cases = Vec::new();
+    for name in ["models", "damage-sets", "friction", "velocity", "resolution"] {
+        let sweep = match fvpm::case::sweep::load_sweep(&dir.join(format!("{name}.toml"))) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        let k = first.iter().find(|(n, _)| n == name).map_or(0, |(_, k)| *k);
+        for (i, c) in sweep.cases.into_iter().enumerate() {
+            assert!(c.case.steady.early_stop && c.case.erodent.impacts == 200, "{name}/{}", c.name);
+            if i < k {
+                first_cases.push(c.case.clone());
+            }
+            all.push((format!("{name}/{}", c.name), c.case));
+        }
+    }
+    assert_eq!(all.len(), 15 + 15 + 20 + 12 + 1);
+    for (i, (a, ca)) in all.iter().enumerate() {
+        for (b, cb) in &all[i + 1..] {
+            assert!(ca != cb, "{a} and {b} are the same run");
+        }
+    }
+    let d3 = |c: &fvpm::case::ResolvedCase| {
+        c.material
+            .get("johnson-cook")
+            .and_then(|t| t.get("damage"))
+            .and_then(|d| d.get("d3"))
+            .and_then(toml::Value::as_float)
+    };
+    let has = |model: &str, angle: f64, mu: f64, v: f64, set: Option<f64>| {
+        first_cases.iter().any(|c| {
+            c.target.model == model
+                && c.erodent.angle_deg == angle
+                && c.erodent.friction == mu
+                && c.erodent.velocity == v
+                && d3(c) == set
+        })
+    };
+    // The three models at 45° (μ = 0); J-C set B at all five angles; J-C μ = 0 vs 1.0 at 30°;
+    // set B at three speeds.
+    for m in ["linear-hardening", "cowper-symonds", "johnson-cook"] {
+        assert!(has(m, 45.0, 0.0, 55.0, None), "{m} at 45°");
+    }
+    for a in [15.0, 30.0, 45.0, 60.0, 90.0] {
+        assert!(has("johnson-cook", a, 0.0, 55.0, Some(1.2)), "set B at {a}°");
+    }
+    assert!(has("johnson-cook", 30.0, 0.0, 55.0, None) && has("johnson-cook", 30.0, 1.0, 55.0, None));
+    for v in [30.0, 55.0, 85.0] {
+        assert!(has("johnson-cook", 45.0, 0.0, v, Some(1.2)), "set B at {v} m/s");
+    }
+    assert_eq!(first_cases.len(), 12);
+}

@@ -161,6 +161,13 @@ pub struct SweepArgs {
     /// Cases run at the same time, each with ⌊threads / jobs⌋ solver threads (≥ 1).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     pub jobs: u32,
+    /// Solver threads in all, shared by the jobs [default: each case's `numerics.threads`].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub threads: Option<u32>,
+    /// Run only the first N cases in the sweep's order (the others stay `pending`; run again
+    /// without it to go on with them).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub first: Option<u32>,
 }
 
 impl SweepArgs {

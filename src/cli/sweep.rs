@@ -1,4 +1,4 @@
-//! `fvpm sweep SWEEP.toml [--out DIR] [--jobs N]`: runs a parameter study, one run folder per case
+//! `fvpm sweep SWEEP.toml [--out DIR] [--jobs N] [--threads N] [--first N]`: runs a parameter study, one run folder per case
 //! plus `DIR/sweep.csv` (see [`crate::run::sweep_runner`]). Built with the `mpi` feature and
 //! started by `mpirun -n R`, the cases are spread over the R processes ([`super::mpi`]).
 #![deny(clippy::unwrap_used, clippy::expect_used)]
@@ -25,6 +25,8 @@ pub(crate) fn sweep_command(args: &SweepArgs, verbosity: i8) -> Result<(), FvpmE
     let jobs = usize::try_from(args.jobs).unwrap_or(1);
     let mut opts = SweepOptions::new(args.out_dir(), &args.sweep, jobs);
     opts.verbosity = verbosity;
+    opts.threads = args.threads.map(|t| t as usize);
+    opts.first = args.first.map(|f| f as usize);
     #[cfg(feature = "mpi")]
     {
         (opts.rank, opts.size) = (world.rank(), world.size());

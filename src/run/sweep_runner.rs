@@ -110,6 +110,12 @@ pub struct SweepOptions {
     /// Stop each case after this many solver steps in this session, leaving it `running` with a
     /// checkpoint (tests of interruption and resume); `None` runs to the end.
     pub max_steps_per_case: Option<u64>,
+    /// Run only the cases with index below this (the first cases in the sweep's order, e.g. the
+    /// priority points of a study); the others stay `pending` in `sweep.csv`. `None`: all.
+    pub first: Option<usize>,
+    /// Solver threads in all, shared by the jobs (overrides the cases' `numerics.threads`;
+    /// `None` keeps them). Results do not depend on it.
+    pub threads: Option<usize>,
 }
 
 impl SweepOptions {
@@ -124,6 +130,8 @@ impl SweepOptions {
             size: 1,
             writes_table: true,
             max_steps_per_case: None,
+            first: None,
+            threads: None,
         }
     }
 }
@@ -235,7 +243,8 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
     create_out_dir(&opts.out_dir)?;
     let n = sweep.cases.len();
     let csv_path = opts.out_dir.join(SWEEP_CSV);
-    let mine = assign_cases(n, opts.rank, opts.size);
+    let first = opts.first.unwrap_or(n).min(n);
+    let mine: Vec<usize> = assign_cases(n, opts.rank, opts.size).into_iter().filter(|&k| k < first).collect();
 
     let mut outcomes = vec![CaseOutcome::NotRun; n];
     let mut todo: Vec<(usize, StartMode)> = Vec::new();
@@ -377,10 +386,11 @@ struct Shared {
     csv_error: Option<FvpmError>,
 }
 
-/// The case as it runs in the sweep: `numerics.threads` set to the job's share.
-fn job_case(case: &ResolvedCase, jobs: usize) -> ResolvedCase {
+/// The case as it runs in the sweep: `numerics.threads` set to the job's share of
+/// `threads` (the sweep's `--threads`, else the case's own `numerics.threads`).
+fn job_case(case: &ResolvedCase, jobs: usize, threads: Option<usize>) -> ResolvedCase {
     let mut c = case.clone();
-    c.numerics.threads = threads_per_job(case.numerics.threads, jobs);
+    c.numerics.threads = threads_per_job(threads.unwrap_or(case.numerics.threads), jobs);
     c
 }
 
@@ -448,7 +458,7 @@ fn run_one(
 ) -> CaseOutcome {
     let sc = &sweep.cases[k];
     let dir = case_dir(&opts.out_dir, sc);
-    let case = job_case(&sc.case, jobs);
+    let case = job_case(&sc.case, jobs, opts.threads);
     let threads = case.numerics.threads;
     let tag = format!("{} [{pos}/{total}] {}", process_label(opts), sc.name);
     if opts.verbosity >= 0 {

@@ -1,0 +1,399 @@
+#!/usr/bin/env python3
+"""The reference study's figures and comparison page from the study folders that
+``scripts/reproduce-study`` fills (``study/<name>/``, one ``fvpm sweep`` folder per study).
+
+    python study.py [--study study] [--page docs/study.md] [--cases-dir cases/study]
+
+The studies share runs instead of repeating them (cases/study/*.toml say which): the J-C rows of
+``models`` are the original damage set of Figures 7 and 8 and the μ = 0 rows of Figure 6; the 45°
+rows of ``damage-sets`` are the 55 m/s points of Figure 8. So every figure is drawn from one
+merged table: each case's parameters are read from its own resolved ``case.toml`` (the model,
+angle, μ, speed, D2, D3 and finest spacing it ran with), the results from its study's
+``sweep.csv`` and ``summary.json``. The merged tables are written in the ``sweep.csv`` format
+(``study/figures/figN-*.csv``) and drawn by the ordinary sweep scripts (plot_angle_curve.py,
+plot_friction.py, plot_damage_sets.py, plot_velocity.py), so a study figure and a sweep figure
+are the same drawing.
+
+Writes ``study/figures/*.png`` (with the plotted numbers beside them as CSV) and the page: the
+figures, the study's five results (method.md §0) with fvpm's numbers and a verdict by the rule
+stated in each row, and one row per run (rate, interval, steady, impacts, wall time). A figure
+with no completed case is left out and the page says so; cases that are not completed are listed
+as such and never plotted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import tomllib
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import sweep_plots as sp  # noqa: E402
+
+STUDIES = ["models", "damage-sets", "friction", "velocity", "resolution"]
+
+#: The case parameters a figure may select on, with the key path in ``case.toml``.
+PARAMS = {
+    sp.MODEL: ("target", "model"),
+    sp.ANGLE: ("erodent", "angle_deg"),
+    sp.FRICTION: ("erodent", "friction"),
+    sp.VELOCITY: ("erodent", "velocity"),
+    "target.finest_spacing": ("target", "finest_spacing"),
+}
+
+ORIGINAL = (0.27, 0.48)
+STUDY_SPEED = 55.0
+
+
+def fmt_value(v) -> str:
+    """An axis value as the sweep files write it (``45``, ``0.5``, ``johnson-cook``)."""
+    if isinstance(v, float) and v.is_integer() and abs(v) < 1e6:
+        return str(int(v))
+    return str(v)
+
+
+class Run:
+    """One case of one study: parameters from its case.toml, results from sweep.csv/summary.json."""
+
+    def __init__(self, study: str, row: dict, case_dir: Path, defaults: dict):
+        self.study = study
+        self.case = row["case"]
+        self.row = row
+        self.status = row["status"]
+        self.params: dict = {}
+        self.summary: dict = {}
+        case_toml = case_dir / "case.toml"
+        if case_toml.is_file():
+            c = tomllib.loads(case_toml.read_text())
+            for key, (table, name) in PARAMS.items():
+                self.params[key] = c.get(table, {}).get(name)
+            dmg = c.get("material", {}).get("johnson-cook", {}).get("damage", {})
+            self.params[sp.D2] = dmg.get("d2", defaults.get("d2"))
+            self.params[sp.D3] = dmg.get("d3", defaults.get("d3"))
+        summary = case_dir / "summary.json"
+        if summary.is_file():
+            try:
+                self.summary = json.loads(summary.read_text())
+            except json.JSONDecodeError:
+                self.summary = {}
+
+    def get(self, key: str):
+        return self.params.get(key)
+
+    def num(self, column: str) -> float:
+        return sp.num(self.row.get(column))
+
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed" and bool(self.params)
+
+    def is_original_set(self) -> bool:
+        d2, d3 = self.get(sp.D2), self.get(sp.D3)
+        return d2 is not None and d3 is not None and math.isclose(d2, ORIGINAL[0]) and math.isclose(d3, ORIGINAL[1])
+
+
+def material_defaults(cases_dir: Path) -> dict:
+    """D2, D3 of the base case's material file (what a case without an override ran with)."""
+    base = cases_dir / "base.toml"
+    try:
+        mat = tomllib.loads(base.read_text()).get("target", {}).get("material", "ti-6al-4v")
+    except (OSError, tomllib.TOMLDecodeError):
+        mat = "ti-6al-4v"
+    for root in (cases_dir, *cases_dir.resolve().parents):
+        f = root / "materials" / f"{mat}.toml"
+        if f.is_file():
+            return tomllib.loads(f.read_text()).get("johnson-cook", {}).get("damage", {})
+    return {}
+
+
+def load_runs(study_dir: Path, cases_dir: Path) -> list[Run]:
+    defaults = material_defaults(cases_dir)
+    runs = []
+    for name in STUDIES:
+        table = study_dir / name / "sweep.csv"
+        if not table.is_file():
+            continue
+        with open(table, newline="") as f:
+            for row in csv.DictReader(f):
+                runs.append(Run(name, row, study_dir / name / row["case"], defaults))
+    return runs
+
+
+def default_spacing(runs: list[Run]) -> float | None:
+    """The finest spacing of the models study (the default resolution)."""
+    for r in runs:
+        if r.study == "models" and r.get("target.finest_spacing") is not None:
+            return r.get("target.finest_spacing")
+    return None
+
+
+def select(runs, spacing, **want) -> list[Run]:
+    """Completed runs at the default spacing whose parameters match ``want`` (callables or values)."""
+    out = []
+    for r in runs:
+        if not r.completed or (spacing is not None and not math.isclose(r.get("target.finest_spacing"), spacing)):
+            continue
+        ok = True
+        for key, w in want.items():
+            v = r.get({"model": sp.MODEL, "angle": sp.ANGLE, "mu": sp.FRICTION, "speed": sp.VELOCITY}[key])
+            ok &= w(v) if callable(w) else (v == w if isinstance(w, str) else math.isclose(float(v), float(w)))
+        if ok:
+            out.append(r)
+    return out
+
+
+def write_table(path: Path, keys: list[str], runs: list[Run]) -> None:
+    """A merged table in the ``sweep.csv`` format of ``fvpm sweep``."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["case"] + keys + sp.RESULT_COLUMNS)
+        for r in runs:
+            w.writerow([f"{r.study}/{r.case}"] + [fmt_value(r.get(k)) for k in keys]
+                       + [r.row.get(c, "") for c in sp.RESULT_COLUMNS])
+
+
+def draw(script: str, table: Path, png: Path, *extra: str) -> bool:
+    import importlib
+
+    mod = importlib.import_module(script)
+    try:
+        return mod.main([str(table), str(png), *extra]) == 0
+    except SystemExit as e:  # "no completed case to plot" and the like
+        print(f"{png.name}: {e}", file=sys.stderr)
+        return False
+
+
+def make_figures(runs: list[Run], fig_dir: Path) -> dict[str, Path]:
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    spacing = default_spacing(runs)
+    frictionless = dict(mu=0.0, speed=STUDY_SPEED)
+    figs: dict[str, Path] = {}
+    plans = [
+        ("fig2-5-models", "plot_angle_curve", [sp.MODEL, sp.ANGLE],
+         [r for r in select(runs, spacing, **frictionless) if r.is_original_set()], ["--logy"]),
+        ("fig6-friction", "plot_friction", [sp.MODEL, sp.FRICTION, sp.ANGLE],
+         [r for r in select(runs, spacing, speed=STUDY_SPEED, model=lambda m: m != "linear-hardening")
+          if r.is_original_set()], []),
+        ("fig7-damage-sets", "plot_damage_sets", [sp.D2, sp.D3, sp.ANGLE],
+         select(runs, spacing, model="johnson-cook", **frictionless), []),
+        ("fig8-velocity", "plot_velocity", [sp.D2, sp.D3, sp.VELOCITY],
+         select(runs, spacing, model="johnson-cook", mu=0.0, angle=45.0), []),
+    ]
+    for stem, script, keys, rows, extra in plans:
+        if "--logy" in extra and not all(r.num("erosion_rate_mg_per_g") > 0 for r in rows):
+            extra = [e for e in extra if e != "--logy"]  # a log axis needs positive rates
+        table = fig_dir / f"{stem}-table.csv"
+        write_table(table, keys, rows)
+        png = fig_dir / f"{stem}.png"
+        if rows and draw(script, table, png, *extra):
+            figs[stem] = png
+        elif png.exists():
+            png.unlink()
+    return figs
+
+
+# --- the five results ---------------------------------------------------------------------------
+
+def rate_str(r: Run) -> str:
+    return f"{r.num('erosion_rate_mg_per_g'):.3g} ± {r.num('erosion_rate_ci95_mg_per_g'):.2g}"
+
+
+def slope(xs, ys) -> float:
+    n = len(xs)
+    if n < 2:
+        return math.nan
+    mx, my = sum(xs) / n, sum(ys) / n
+    sxx = sum((x - mx) ** 2 for x in xs)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else math.nan
+
+
+def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str]]:
+    spacing = default_spacing(runs)
+    base = [r for r in select(runs, spacing, mu=0.0, speed=STUDY_SPEED) if r.is_original_set()]
+    by = {(r.get(sp.MODEL), float(r.get(sp.ANGLE))): r for r in base}
+    out = []
+
+    # 1. L-H over-predicts by almost an order of magnitude.
+    ratios = []
+    for ang in sorted({a for _, a in by}):
+        lh, jc, cs = (by.get((m, ang)) for m in ("linear-hardening", "johnson-cook", "cowper-symonds"))
+        if lh and jc and cs and jc.num("erosion_rate_mg_per_g") > 0 and cs.num("erosion_rate_mg_per_g") > 0:
+            ratios.append((ang, lh.num("erosion_rate_mg_per_g") / jc.num("erosion_rate_mg_per_g"),
+                           lh.num("erosion_rate_mg_per_g") / cs.num("erosion_rate_mg_per_g")))
+    if ratios:
+        text = "; ".join(f"{a:g}°: L-H/J-C {x:.2g}, L-H/C-S {y:.2g}" for a, x, y in ratios)
+        lo = min(min(x, y) for _, x, y in ratios)
+        verdict = "agree" if lo >= 5 else ("partly" if lo >= 2 else "disagree")
+    else:
+        text, verdict = "the three models at one angle have not all completed with a positive rate", "not run yet"
+    out.append(("1", "L-H over-predicts erosion by almost an order of magnitude; C-S and J-C close to experiment",
+                text, f"{verdict} (rule: L-H ≥ 5× both at every angle run agrees, ≥ 2× partly)"))
+
+    # 2. Plastic work density at failure rises with angle for C-S and J-C; L-H's ultimate stress flat.
+    parts, ok = [], []
+    for m in ("cowper-symonds", "johnson-cook"):
+        pts = sorted((a, r.num("mean_plastic_work_density_at_failure_J_per_m3")) for (mm, a), r in by.items()
+                     if mm == m and math.isfinite(r.num("mean_plastic_work_density_at_failure_J_per_m3")))
+        if len(pts) >= 3:
+            s = slope([a for a, _ in pts], [w / 1e6 for _, w in pts])
+            parts.append(f"{sp.MODEL_SHORT[m]} work density slope {s:.3g} MJ/m³ per degree over {len(pts)} angles")
+            ok.append(s > 0)
+    lh_pts = [r.num("mean_ultimate_stress_Pa") / 1e6 for (m, _), r in by.items() if m == "linear-hardening"]
+    if len(lh_pts) >= 3:
+        spread = (max(lh_pts) - min(lh_pts)) / (sum(lh_pts) / len(lh_pts))
+        parts.append(f"L-H ultimate stress spread {100 * spread:.2g} % over {len(lh_pts)} angles")
+        ok.append(spread < 0.05)
+    verdict = ("agree" if all(ok) else "disagree") if len(ok) == 3 else "not run yet (needs ≥ 3 angles per model)"
+    out.append(("2", "C-S and J-C plastic work density at failure rises with angle; L-H ultimate stress does not "
+                "depend on angle", "; ".join(parts) or "—",
+                f"{verdict} (rule: both slopes > 0 and the L-H spread < 5 %)"))
+
+    # 3. Friction raises low-angle erosion.
+    fr = [r for r in select(runs, spacing, speed=STUDY_SPEED) if r.is_original_set()]
+    parts, ok = [], []
+    for m in ("johnson-cook", "cowper-symonds"):
+        for ang in (15.0, 30.0):
+            r0 = [r for r in fr if r.get(sp.MODEL) == m and math.isclose(r.get(sp.ANGLE), ang) and r.get(sp.FRICTION) == 0]
+            r1 = [r for r in fr if r.get(sp.MODEL) == m and math.isclose(r.get(sp.ANGLE), ang)
+                  and math.isclose(r.get(sp.FRICTION), 1.0)]
+            if r0 and r1:
+                a, b = r0[0], r1[0]
+                parts.append(f"{sp.MODEL_SHORT[m]} {ang:g}°: μ = 0 {rate_str(a)}, μ = 1 {rate_str(b)} mg/g")
+                gap = (b.num("erosion_rate_mg_per_g") - b.num("erosion_rate_ci95_mg_per_g")) - (
+                    a.num("erosion_rate_mg_per_g") + a.num("erosion_rate_ci95_mg_per_g"))
+                ok.append(gap > 0)
+    verdict = ("agree" if all(ok) else "disagree") if ok else "not run yet"
+    out.append(("3", "Without friction low-angle erosion is far too small; μ up to 1.0 raises it greatly",
+                "; ".join(parts) or "—", f"{verdict} (rule: the μ = 1 interval lies above the μ = 0 interval)"))
+
+    # 4. Triaxiality sensitivity: failure strain rises with D3; set B has its maximum at 45°.
+    jc = select(runs, spacing, model="johnson-cook", mu=0.0, speed=STUDY_SPEED)
+    sets: dict[tuple, dict[float, Run]] = {}
+    for r in jc:
+        sets.setdefault((round(r.get(sp.D2), 6), round(r.get(sp.D3), 6)), {})[float(r.get(sp.ANGLE))] = r
+    parts, ok = [], []
+    common = sorted(set.intersection(*(set(v) for v in sets.values()))) if len(sets) >= 2 else []
+    if common:
+        order = sorted(sets, key=lambda k: k[1])
+        strains = [sum(sets[k][a].num("mean_failure_plastic_strain") for a in common) / len(common) for k in order]
+        parts.append("mean failure strain over " + ", ".join(f"{a:g}°" for a in common) + ": "
+                     + ", ".join(f"D3 = {k[1]:g}: {s:.3g}" for k, s in zip(order, strains)))
+        ok.append(all(b >= a for a, b in zip(strains, strains[1:])))
+    b = sets.get((0.27, 1.2), {})
+    if len(b) >= 3:
+        best = max(b, key=lambda a: b[a].num("erosion_rate_mg_per_g"))
+        parts.append(f"set B maximum at {best:g}° ({rate_str(b[best])} mg/g) over {len(b)} angles")
+        ok.append(math.isclose(best, 45.0))
+    verdict = ("agree" if all(ok) else "disagree") if len(ok) == 2 else "not run yet"
+    out.append(("4", "Raising D3 raises the failure strain, most at high angles; set B erodes most at 45°",
+                "; ".join(parts) or "—", f"{verdict} (rule: failure strain non-decreasing in D3 and set B's maximum at 45°)"))
+
+    # 5. Power law in speed, exponent near 2.35 for sets B and C.
+    fit_csv = fig_dir / "fig8-velocity.csv"
+    parts, ok = [], []
+    if fit_csv.is_file():
+        seen = set()
+        with open(fit_csv, newline="") as f:
+            for row in csv.DictReader(f):
+                if row["series"] in seen:
+                    continue
+                seen.add(row["series"])
+                n, ci = sp.num(row["exponent"]), sp.num(row["exponent_ci"])
+                parts.append(f"{row['series']}: n = {n:.3g} ± {ci:.2g} ({row['n_points']} speeds)")
+                if "set B" in row["series"] or "set C" in row["series"]:
+                    if math.isfinite(ci):
+                        ok.append(abs(n - 2.35) <= ci)
+    verdict = ("agree" if all(ok) else "disagree") if len(ok) == 2 else "not run yet (needs ≥ 3 speeds for sets B and C)"
+    out.append(("5", "Erosion follows a power law in speed; sets B and C give an exponent close to 2.35",
+                "; ".join(parts) or "—", f"{verdict} (rule: 2.35 inside the exponent's 95 % interval for B and C)"))
+    return out
+
+
+# --- the page -----------------------------------------------------------------------------------
+
+FIGURE_TEXT = {
+    "fig2-5-models": ("Figures 2–5: the three models against angle (frictionless, 55 m/s)",
+                      ["fig2-5-models.png", "fig2-5-models_failure.png"]),
+    "fig6-friction": ("Figure 6: friction (J-C and C-S, μ = 0, 0.5, 1.0)", ["fig6-friction.png"]),
+    "fig7-damage-sets": ("Figure 7: J-C damage sets (μ = 0)", ["fig7-damage-sets.png"]),
+    "fig8-velocity": ("Figure 8: erosion against speed at 45° with power-law fits (μ = 0)", ["fig8-velocity.png"]),
+}
+
+
+def run_rows(runs: list[Run]) -> list[str]:
+    lines = ["| study | case | status | rate (mg/g) | ± 95 % | steady | from impact | impacts | removed mass (µg) "
+             "| wall time (h) |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in runs:
+        s = r.summary
+        wall = s.get("wall_time_s")
+        eroded = s.get("eroded_mass_kg")
+        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+            r.study, r.case, r.status,
+            r.row.get("erosion_rate_mg_per_g", "") and f"{r.num('erosion_rate_mg_per_g'):.3g}",
+            r.row.get("erosion_rate_ci95_mg_per_g", "") and f"{r.num('erosion_rate_ci95_mg_per_g'):.2g}",
+            r.row.get("steady", ""), r.row.get("steady_from_impact", ""), r.row.get("n_impacts", ""),
+            "" if eroded is None else f"{eroded * 1e9:.3g}",
+            "" if wall is None else f"{wall / 3600:.2f}"))
+    return lines
+
+
+def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path) -> None:
+    page.parent.mkdir(parents=True, exist_ok=True)
+    rel = os.path.relpath(fig_dir, page.parent)
+    done = sum(r.status == "completed" for r in runs)
+    steady = sum(r.status == "completed" and r.row.get("steady") == "true" for r in runs)
+    lines = [
+        "# The reference study, reproduced",
+        "",
+        "<!-- Generated by postprocess/study.py from study/*/ (scripts/reproduce-study); do not edit by hand. -->",
+        "",
+        "Leguizamón et al. 2016 (method.md §0) at the default resolution (5.3 µm, 3 levels), 55 m/s unless",
+        "stated, translating erodents, eroded mass = mass of the removed particles, each run until its",
+        "erosion curve is steady (`steady.early_stop`, at most 200 impacts; cases/study/base.toml).",
+        f"Runs: {len(runs)} listed, {done} completed ({steady} steady); the others are pending or running",
+        "and are never plotted. `scripts/reproduce-study` continues them.",
+        "",
+        "## The study's five results",
+        "",
+        "| # | the study | fvpm | verdict |",
+        "| --- | --- | --- | --- |",
+    ]
+    lines += [f"| {n} | {claim} | {ours} | {verdict} |" for n, claim, ours, verdict in result_rows(runs, fig_dir)]
+    lines += ["", "## Figures", ""]
+    for stem, (title, pngs) in FIGURE_TEXT.items():
+        lines.append(f"### {title}")
+        lines.append("")
+        if stem in figs:
+            lines += [f"![{p}]({rel}/{p})" for p in pngs if (fig_dir / p).exists()]
+            lines.append(f"Plotted numbers: [{stem}.csv]({rel}/{stem}.csv).")
+        else:
+            lines.append("No completed run yet.")
+        lines.append("")
+    lines += ["## Every run", ""] + run_rows(runs) + [""]
+    page.write_text("\n".join(lines))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--study", default="study", help="the study folder (one sweep folder per study)")
+    ap.add_argument("--page", default="docs/study.md", help="the comparison page to write")
+    ap.add_argument("--cases-dir", default="cases/study", help="the study files (for the material defaults)")
+    a = ap.parse_args(argv)
+    study = Path(a.study)
+    runs = load_runs(study, Path(a.cases_dir))
+    fig_dir = study / "figures"
+    figs = make_figures(runs, fig_dir)
+    write_page(runs, figs, fig_dir, Path(a.page))
+    print(f"study: {len(runs)} runs, {sum(r.completed for r in runs)} completed; figures {', '.join(figs) or 'none'};"
+          f" page {a.page}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
