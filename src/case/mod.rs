@@ -905,7 +905,7 @@ mod tests {
     #[test]
     fn quickstart_is_valid() {
         let q = quickstart().unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(q.erodent.impacts, 1);
+        assert_eq!(q.erodent.impacts, 8);
         assert_eq!(q.model_name(), "johnson-cook");
     }
 }

@@ -279,7 +279,7 @@ mod tests {
                 assert_eq!(a.out_dir(), Path::new("fvpm-out/quickstart"));
                 let s = a.setup().unwrap_or_else(|e| panic!("{e}"));
                 assert_eq!(s.case_label, "quickstart");
-                assert_eq!(s.case.erodent.impacts, 1);
+                assert_eq!(s.case.erodent.impacts, 8);
             }
             other => panic!("{other:?}"),
         }

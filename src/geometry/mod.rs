@@ -7,7 +7,10 @@
 //!
 //! `βᵢⱼ = Γᵢⱼ − Γⱼᵢ = gamma_on[mirror[s]] − gamma_on[s]`,
 //!
-//! and the same expression evaluated at `mirror[s]` is bitwise `−βᵢⱼ`.
+//! and the same expression evaluated at `mirror[s]` is bitwise `−βᵢⱼ`. The hot loops read
+//! `Γᵢⱼ` from `gamma_in[s]`, a copy of `gamma_on[mirror[s]]` aligned with slot `s` (kept in step
+//! by [`Geometry::compute`] and [`Geometry::sync_gamma_in`]), so a row's pass streams its own
+//! slots instead of gathering every neighbour's mirror slot; the values are the same floats.
 //!
 //! Each sphere is processed independently ([`interaction::process_sphere`]), in parallel. A
 //! sphere only needs re-evaluation when its neighbourhood has changed shape: [`Geometry::compute`]
@@ -32,6 +35,9 @@ thread_local! {
 pub struct Geometry {
     /// `Γ_{n o}` per CSR slot (m²), see the module docs.
     pub gamma_on: Vec<Vec3>,
+    /// `gamma_in[s] = gamma_on[mirror[s]] = Γᵢⱼ` for slot `s = (i, j)` (m²): the same values as
+    /// the mirror slots, stored in row order for the passes over a row.
+    pub gamma_in: Vec<Vec3>,
     /// `S_{n o}` per CSR slot (m²): scalar twin of `gamma_on`, used for exact volumes.
     pub scalar_on: Vec<f64>,
     /// `S_oo = ∫_{∂B_o} w_o/σ⁻ dS` per particle (m²).
@@ -58,6 +64,7 @@ impl Geometry {
         let n = x.len();
         let m = nb.index.len();
         self.gamma_on.resize(m, Vec3::zeros());
+        self.gamma_in.resize(m, Vec3::zeros());
         self.scalar_on.resize(m, 0.0);
         self.self_scalar.resize(n, 0.0);
         self.boundary_vector.resize(n, Vec3::zeros());
@@ -99,12 +106,33 @@ impl Geometry {
                 ar.write(j, res.arcs);
             }
         });
+        self.sync_gamma_in(nb, subset);
+    }
+
+    /// Copies `gamma_on[s]` of the rows in `rows` (all rows when `None`) to their mirror slots
+    /// in [`Geometry::gamma_in`]. [`Geometry::compute`] does it for the rows it evaluates; a
+    /// caller that moves `gamma_on` values between slots itself (the solver carrying rows
+    /// across a neighbour-list rebuild) calls it with `None` afterwards.
+    pub fn sync_gamma_in(&mut self, nb: &NeighbourCsr, rows: Option<&[u32]>) {
+        self.gamma_in.resize(nb.index.len(), Vec3::zeros());
+        let gi = SyncSlice::new(&mut self.gamma_in);
+        let g = &self.gamma_on;
+        let count = rows.map_or(nb.n(), <[u32]>::len);
+        (0..count).into_par_iter().with_min_len(64).for_each(|k| {
+            let j = rows.map_or(k, |l| l[k] as usize);
+            for s in nb.range(j) {
+                // SAFETY: `mirror` is a permutation of the slots, so each target slot is
+                // written by exactly one source slot.
+                unsafe { gi.write(nb.mirror[s] as usize, g[s]) };
+            }
+        });
     }
 
     /// `βᵢⱼ` at slot `s` (particle `i`, neighbour `nb.index[s]`), m².
     #[inline]
     pub fn beta(&self, nb: &NeighbourCsr, s: usize) -> Vec3 {
-        self.gamma_on[nb.mirror[s] as usize] - self.gamma_on[s]
+        debug_assert!(self.gamma_in[s] == self.gamma_on[nb.mirror[s] as usize], "gamma_in out of step at slot {s}");
+        self.gamma_in[s] - self.gamma_on[s]
     }
 
     /// Exact volumes `V_i = ⅓[h_i S_ii + Σ_j (h_j S_ij + (x_j − x_i)·Γ_ij)]` (m³).
@@ -164,7 +192,7 @@ impl Geometry {
             let mut acc = self.boundary_vector[i].dot(&xdot[i]);
             for s in nb.range(i) {
                 let j = nb.index[s] as usize;
-                acc += self.gamma_on[nb.mirror[s] as usize].dot(&xdot[j]) - self.gamma_on[s].dot(&xdot[i]);
+                acc += self.gamma_in[s].dot(&xdot[j]) - self.gamma_on[s].dot(&xdot[i]);
             }
             *r = acc;
         });

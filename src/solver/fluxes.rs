@@ -39,8 +39,8 @@
 //! magnitude than the raw jump; otherwise the raw jump is used. Linear fields are therefore not
 //! dissipated, odd–even modes (whose discrete gradient vanishes) are.
 //!
-//! Pass A evaluates each unique pair once (in the slot of its lower index); pass B gathers
-//! `+F` or `−F` per particle in CSR order. The same float is added and subtracted, so momentum
+//! Pass A evaluates each unique pair once (in the slot of its lower index, `−F` going to the
+//! mirror slot); pass B sums each row's slots in CSR order. The same float is added and subtracted, so momentum
 //! is conserved to round-off and results do not depend on the thread count.
 
 use crate::geometry::Geometry;
@@ -190,7 +190,7 @@ pub fn pair_forces_into(
                 unsafe { pp.write(s, [0.0; 2]) };
                 continue;
             }
-            let g_ij = geom.gamma_on[nb.mirror[s] as usize];
+            let g_ij = geom.gamma_in[s];
             let g_ji = geom.gamma_on[s];
             let b = g_ij - g_ji;
             let bn = b.norm();
@@ -219,26 +219,25 @@ pub fn pair_forces_into(
                 // Work done by the dissipative force per unit time: Fd·uᵢ − Fd·uⱼ.
                 power[0] = -fd.dot(&du_raw);
             }
-            // SAFETY: slot s belongs to particle i's row only.
+            // SAFETY: slot s belongs to particle i's row only, and its mirror (j's lower slot)
+            // is written by this pair alone (row j skips its lower slots).
             unsafe {
                 pf.write(s, f);
+                pf.write(nb.mirror[s] as usize, -f);
                 pp.write(s, power);
             }
         }
     });
 }
 
-/// Pass B: internal force per particle, `fᵢ = Σ_{j>i} F[s] − Σ_{j<i} F[mirror s]` (N).
+/// Pass B: internal force per particle, `fᵢ = Σ_{j>i} F[s] − Σ_{j<i} F[mirror s]` (N), summed
+/// over the row in slot order; pass A stored `−F` in the lower slots, and `a + (−F)` is `a − F`
+/// bitwise.
 pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec3]) {
     out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, f)| {
         let mut acc = Vec3::zeros();
         for s in nb.range(i) {
-            let j = nb.index[s] as usize;
-            if j > i {
-                acc += pair_force[s];
-            } else {
-                acc -= pair_force[nb.mirror[s] as usize];
-            }
+            acc += pair_force[s];
         }
         *f = acc;
     });

@@ -510,6 +510,10 @@ impl Solver {
         am.list.clear();
         am.list.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
         self.geometry.compute(x, &p.support_radius, &self.weights, nb, Some(&am.list));
+        if !same {
+            // The carried rows moved to new slots: their mirror copies must follow.
+            self.geometry.sync_gamma_in(nb, None);
+        }
         am.evaluated += am.list.len() as u64;
         {
             let rr = SyncSlice::new(&mut am.rel_ref);
