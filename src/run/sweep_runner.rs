@@ -269,6 +269,11 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
         );
     }
 
+    // The table from the start (pending and interrupted cases included), so that a long study
+    // shows what it holds before its first case ends.
+    if opts.writes_table {
+        write_atomic(&csv_path, sweep_csv_text(sweep, &opts.out_dir, &outcomes).as_bytes())?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let sig_ids: Vec<_> = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM]
         .into_iter()
