@@ -170,3 +170,51 @@ fn broken_case_paths_are_reported_as_given() {
         Err(e) => panic!("cannot run fvpm: {e}"),
     }
 }
+
+/// A target no machine can hold is an input error before anything is allocated: exit 2 from
+/// `check` and `run` with one line naming the key that made it large (issue: `fvpm check`
+/// passed such cases and printed wrapped-around particle counts, `fvpm run` aborted on a failed
+/// allocation). With `FVPM_MEMORY_LIMIT_GIB` the limit is the user's, not the machine's.
+#[test]
+fn targets_too_large_for_the_machine_exit_2_from_check_and_run_naming_the_key() {
+    let huge: &[(&str, &str, &str, Option<&str>)] = &[
+        ("spacing-1e-20", "[target]\nfinest_spacing = 1.0e-20\n", "target.finest_spacing", None),
+        ("width-1000-km", "[target]\nfine_width = 1.0e6\n", "target.fine_width", None),
+        ("depth-1000-km", "[target]\nfine_depth = 1.0e6\n", "target.fine_depth", None),
+        // 4.4e7 particles: indexable, but ≈ 500 GiB against a 1 GiB limit.
+        ("over-the-memory-limit", "[target]\nfinest_spacing = 4.0e-7\n", "target.finest_spacing", Some("1")),
+    ];
+    for (name, content, key, limit) in huge {
+        let path = temp_case(&format!("huge-{name}"), content);
+        let p = path.to_string_lossy().into_owned();
+        let out_dir = std::env::temp_dir().join(format!("fvpm-huge-{}-{name}", std::process::id()));
+        for args in [vec!["check", p.as_str()], vec!["run", p.as_str(), "--out", &out_dir.to_string_lossy()]] {
+            let mut cmd = Command::new(env!("CARGO_BIN_EXE_fvpm"));
+            cmd.args(&args);
+            match limit {
+                Some(gib) => cmd.env("FVPM_MEMORY_LIMIT_GIB", gib),
+                None => cmd.env_remove("FVPM_MEMORY_LIMIT_GIB"),
+            };
+            let out = cmd.output().expect("spawn fvpm");
+            let (stdout, stderr) =
+                (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned());
+            assert_one_line_error(name, &p, key, out.status.code(), &stdout, &stderr);
+            assert!(stderr.contains("particles"), "{name}: {stderr}");
+        }
+    }
+}
+
+/// A relaxation of half a second is accepted but warned about: the summary of `fvpm check`
+/// says how many steps an impact would take and names the key.
+#[test]
+fn an_absurd_number_of_steps_per_impact_is_warned_about_naming_the_key() {
+    let path = temp_case("absurd-relaxation", "[numerics]\nrelaxation_time = 0.5\n");
+    let p = path.to_string_lossy().into_owned();
+    let (code, stdout, _) = binary(&["check", &p]);
+    assert_eq!(code, Some(0));
+    let warning =
+        stdout.lines().find(|l| l.starts_with("# warning:")).unwrap_or_else(|| panic!("no warning in\n{stdout}"));
+    assert!(warning.contains("numerics.relaxation_time") && warning.contains("steps per impact"), "{warning}");
+    let (_, quiet, _) = binary(&["check", &temp_case("sane", "").to_string_lossy()]);
+    assert!(!quiet.contains("# warning:"), "{quiet}");
+}

@@ -5,14 +5,20 @@
 //! tables), and random truncations and byte flips of the shipped case and material files. They
 //! go to `parse_case_str` (+ `validate` on what it accepts) and to `load_material_str` for every
 //! model. Property: nothing panics, and every error displays as one line starting with the
-//! file label (the `file: key: reason` contract).
+//! file label (the `file: key: reason` contract). An accepted case also goes through what
+//! `fvpm check` and the set-up of `fvpm run` do before building anything: the summary lines
+//! (`report_lines`) and the size guard (`check_target_size`, which must refuse a target no
+//! machine holds instead of letting the allocation abort). A further strategy puts hostile
+//! values (1e-20, 1e6, 1e300, NaN, ±inf, 0, −1, huge integers) into one key of a shipped case.
 //!
 //! Default 256 cases per property so it takes seconds in the suite; `FVPM_FUZZ_CASES=N` raises
 //! it (see README, "Reliability and fuzzing", for the long run).
 
 use fvpm::case::{parse_case_str, validate, ResolvedCase};
+use fvpm::cli::check::report_lines;
 use fvpm::material::library::load_material_str;
 use fvpm::material::ModelName;
+use fvpm::run::setup::check_target_size;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -236,6 +242,16 @@ fn check_text(text: &str) -> Result<(), TestCaseError> {
                 }
                 Ok(Ok(())) => {}
             }
+            let limit = Some((8.0 * 1024f64.powi(3), "the test's 8 GiB"));
+            match catch_unwind(AssertUnwindSafe(|| check_target_size(&case, CASE_LABEL, limit))) {
+                Err(_) => return Err(TestCaseError::fail(format!("check_target_size panicked on:\n{text}"))),
+                Ok(Err(e)) => check_error("check_target_size", CASE_LABEL, text, &e.to_string())?,
+                Ok(Ok(())) => {
+                    if catch_unwind(AssertUnwindSafe(|| report_lines(&case))).is_err() {
+                        return Err(TestCaseError::fail(format!("report_lines panicked on:\n{text}")));
+                    }
+                }
+            }
             case.material.clone()
         }
     };
@@ -280,6 +296,54 @@ fn override_table() -> impl Strategy<Value = String> {
     })
 }
 
+/// One key of a shipped case file set to a hostile value of its own type (floats: tiny, huge,
+/// zero, negative, NaN, ±inf; integers: 0, −1, 40, 2³², i64::MAX).
+fn hostile_shipped() -> impl Strategy<Value = String> {
+    let cases: Vec<toml::Table> = shipped()
+        .iter()
+        .filter(|(n, _)| !n.contains("materials/") && !n.contains("sweeps/"))
+        .filter_map(|(_, t)| t.parse::<toml::Table>().ok())
+        .collect();
+    let slots: Vec<(usize, String, String)> = cases
+        .iter()
+        .enumerate()
+        .flat_map(|(k, _)| {
+            schema()
+                .iter()
+                .filter(|(s, _)| !s.starts_with("material"))
+                .flat_map(move |(s, keys)| keys.iter().map(move |key| (k, s.clone(), key.clone())))
+        })
+        .collect();
+    let floats = prop_oneof![
+        Just(1e-20),
+        Just(1e6),
+        Just(1e300),
+        Just(-1.0),
+        Just(0.0),
+        Just(5e-324),
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        any::<f64>(),
+    ];
+    let ints = prop_oneof![Just(0i64), Just(-1), Just(40), Just(1i64 << 32), Just(i64::MAX)];
+    (0..slots.len(), floats, ints).prop_map(move |(k, f, i)| {
+        let (c, section, key) = &slots[k];
+        let mut t = cases[*c].clone();
+        let defaults = ResolvedCase::default().to_table().unwrap_or_default();
+        let is_int = defaults.get(section).and_then(|s| s.get(key)).is_some_and(toml::Value::is_integer);
+        let v = if is_int { toml::Value::Integer(i) } else { toml::Value::Float(f) };
+        if let Some(toml::Value::Table(sec)) = t.get_mut(section) {
+            sec.insert(key.clone(), v);
+        } else {
+            let mut sec = toml::Table::new();
+            sec.insert(key.clone(), v);
+            t.insert(section.clone(), toml::Value::Table(sec));
+        }
+        toml::to_string(&t).unwrap_or_default()
+    })
+}
+
 fn run_property(name: &str, strategy: impl Strategy<Value = String>) {
     let mut runner = TestRunner::new(config());
     let started = std::time::Instant::now();
@@ -304,6 +368,11 @@ fn truncated_and_flipped_shipped_files_never_panic_and_errors_are_one_line() {
 #[test]
 fn random_material_overrides_never_panic_and_errors_are_one_line() {
     run_property("material overrides", override_table());
+}
+
+#[test]
+fn hostile_values_in_the_shipped_cases_never_panic_and_errors_are_one_line() {
+    run_property("hostile values in shipped cases", hostile_shipped());
 }
 
 #[test]

@@ -33,6 +33,7 @@ pub(crate) fn check_command(args: &CheckArgs) -> Result<(), FvpmError> {
     let label = args.case.display().to_string();
     // The material (with the case's overrides) must load: its errors are input errors too.
     let mat = crate::run::setup::load_material(&resolved, Some(&args.case), &label)?;
+    crate::run::setup::check_target_size(&resolved, &label, crate::run::setup::memory_limit())?;
     let spec = crate::run::setup::target_spec(&resolved);
     let mut out = String::new();
     if args.geometry {
@@ -84,24 +85,20 @@ fn material_lines(
     let counts = spec.count_per_level();
     let total: usize = counts.iter().sum();
     let c_l = mat.longitudinal_wave_speed();
-    let dt = case.numerics.cfl * case.target.finest_spacing / (c_l + case.erodent.velocity);
-    // Approach over the start gap, a contact time of the order of the elastic Hertz estimate
-    // 2.87 (m²/(R E*² v))^{1/5}, and the relaxation phase.
-    let m = case.erodent_mass();
-    let r = 0.5 * case.erodent.diameter;
-    let e_star = crate::run::setup::contact_params(case, mat).effective_modulus;
-    let vn = case.erodent.velocity * case.erodent.angle_deg.to_radians().sin();
-    let tc = 2.87 * (m * m / (r * e_star * e_star * vn)).powf(0.2);
-    let t_imp = case.erodent.start_gap / vn + tc + case.numerics.relaxation_time;
-    vec![
+    let e = crate::run::setup::expected_steps_per_impact(case, mat);
+    let mut lines = vec![
         format!("particles per level (exact) {counts:?}, total {total}"),
-        format!("c_L = {c_l:.1} m/s; acoustic time step {dt:.3e} s (cfl {})", case.numerics.cfl),
+        format!("c_L = {c_l:.1} m/s; acoustic time step {:.3e} s (cfl {})", e.dt, case.numerics.cfl),
         format!(
-            "expected steps per impact ≤ {:.0} (approach + Hertz contact {tc:.3e} s + relaxation of at most \
+            "expected steps per impact ≤ {:.0} (approach + Hertz contact {:.3e} s + relaxation of at most \
              relaxation_time; it ends earlier once the target is quiet, relaxation_energy_fraction)",
-            t_imp / dt
+            e.steps, e.contact_time
         ),
-    ]
+    ];
+    if let Some(w) = e.warning() {
+        lines.push(format!("warning: {w}"));
+    }
+    lines
 }
 
 /// The full `check` report: resolved TOML, then the summary lines as `# ` comments.

@@ -7,7 +7,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 mod calibrate;
-mod check;
+pub mod check;
 mod correlations;
 #[cfg(feature = "mpi")]
 mod mpi;

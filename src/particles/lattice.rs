@@ -66,17 +66,25 @@ impl TargetSpec {
         b
     }
 
-    /// Particle count per level without building the target.
-    pub fn count_per_level(&self) -> Vec<usize> {
+    /// Particle count per level without building the target, in floating point so that a
+    /// lattice of any size is counted without wrapping: `nₓ² n_z` of the level's box minus that
+    /// of the box inside it, `nₓ = round(2 half-width/Δx)`, `n_z = round(depth/Δx)`.
+    pub fn count_per_level_f64(&self) -> Vec<f64> {
         let b = self.boxes();
         (0..b.spacing.len())
             .map(|l| {
                 let dx = b.spacing[l];
-                let n = |hw: f64, d: f64| ((2.0 * hw / dx).round() as usize).pow(2) * (d / dx).round() as usize;
-                let inner = if l == 0 { 0 } else { n(b.half_width[l - 1], b.depth[l - 1]) };
+                let n = |hw: f64, d: f64| (2.0 * hw / dx).round().powi(2) * (d / dx).round();
+                let inner = if l == 0 { 0.0 } else { n(b.half_width[l - 1], b.depth[l - 1]) };
                 n(b.half_width[l], b.depth[l]) - inner
             })
             .collect()
+    }
+
+    /// Particle count per level without building the target (exact for every lattice that
+    /// [`TargetSpec::count_per_level_f64`] counts below 2⁵³; callers refuse larger ones first).
+    pub fn count_per_level(&self) -> Vec<usize> {
+        self.count_per_level_f64().into_iter().map(|c| c as usize).collect()
     }
 
     /// Builds the target: positions, spacings, support radii, fixed and damping flags. Volumes,

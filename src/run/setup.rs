@@ -28,6 +28,149 @@ pub fn target_spec(case: &ResolvedCase) -> TargetSpec {
     }
 }
 
+/// Memory a run needs per particle (bytes), measured as the peak resident size over the
+/// particle count: 211 MiB for the 19 008 particles of the default resolution (11.6 kB each;
+/// most of it the per-slot arrays of ≈ 60 neighbour slots) and 45 MiB for the 3 096 of the
+/// quickstart (15 kB, with the fixed part). Used to refuse cases that cannot fit.
+pub const BYTES_PER_PARTICLE: f64 = 12.0e3;
+
+/// Largest target the solver can index (particle and slot indices are `u32`).
+pub const MAX_PARTICLES: f64 = 2.0e9;
+
+/// Environment variable that sets the memory a run may use, GiB (default: the machine's
+/// available memory, `MemAvailable` of `/proc/meminfo`).
+pub const MEMORY_LIMIT_ENV: &str = "FVPM_MEMORY_LIMIT_GIB";
+
+/// The memory a run may use (bytes) and where the figure comes from: `FVPM_MEMORY_LIMIT_GIB`
+/// when set to a positive number, else `MemAvailable` of `/proc/meminfo`; `None` when neither
+/// is known.
+pub fn memory_limit() -> Option<(f64, &'static str)> {
+    if let Some(gib) = std::env::var(MEMORY_LIMIT_ENV).ok().and_then(|v| v.trim().parse::<f64>().ok()) {
+        if gib.is_finite() && gib > 0.0 {
+            return Some((gib * 1024f64.powi(3), "FVPM_MEMORY_LIMIT_GIB"));
+        }
+    }
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: f64 = info
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some((kb * 1024.0, "the machine's available memory"))
+}
+
+/// Particle count of the case's target, counted in floating point (no wrap-around).
+pub fn particle_count(case: &ResolvedCase) -> f64 {
+    target_spec(case).count_per_level_f64().iter().sum()
+}
+
+/// Refuses a target too large to build: more particles than the solver can index, or an
+/// estimated memory ([`BYTES_PER_PARTICLE`] per particle) above `limit` (bytes, from
+/// [`memory_limit`]). The error names the target key that, set back to its default, shrinks
+/// the target most (the one that made it large).
+pub fn check_target_size(case: &ResolvedCase, file: &str, limit: Option<(f64, &str)>) -> Result<(), InputError> {
+    let n = particle_count(case);
+    let bytes = n * BYTES_PER_PARTICLE;
+    let gib = |b: f64| b / 1024f64.powi(3);
+    let reason = if !(n.is_finite() && n <= MAX_PARTICLES) {
+        format!("the target would have {n:.3e} particles, more than the {MAX_PARTICLES:.1e} the solver can index")
+    } else {
+        match limit {
+            Some((cap, source)) if bytes > cap => format!(
+                "the target would have {n:.3e} particles, ≈ {:.3} GiB at ≈ {:.0} kB each, more than the {:.3} GiB of \
+                 {source} (set {MEMORY_LIMIT_ENV} to allow more)",
+                gib(bytes),
+                BYTES_PER_PARTICLE / 1e3,
+                gib(cap)
+            ),
+            _ => return Ok(()),
+        }
+    };
+    // Each target key set back to its default (where that is smaller), and the count it gives.
+    let d = crate::case::Target::default();
+    let shrunk = |key: &str| {
+        let mut c = case.clone();
+        let t = &mut c.target;
+        match key {
+            "target.finest_spacing" => t.finest_spacing = t.finest_spacing.max(d.finest_spacing),
+            "target.fine_width" => t.fine_width = t.fine_width.min(d.fine_width),
+            "target.fine_depth" => t.fine_depth = t.fine_depth.min(d.fine_depth),
+            "target.levels" => t.levels = t.levels.min(d.levels),
+            _ => t.buffer_layers = t.buffer_layers.min(d.buffer_layers),
+        }
+        particle_count(&c)
+    };
+    let key =
+        ["target.finest_spacing", "target.fine_width", "target.fine_depth", "target.levels", "target.buffer_layers"]
+            .into_iter()
+            .map(|k| (k, shrunk(k)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or("target.finest_spacing", |(k, _)| k);
+    Err(InputError::new(file, key, reason))
+}
+
+/// Steps per impact above which `fvpm check` and `fvpm run` warn: 10⁷ steps are hours per
+/// impact even for a small target (the standard case takes ≈ 10³).
+pub const ABSURD_STEPS_PER_IMPACT: f64 = 1.0e7;
+
+/// The expected cost of one impact: acoustic `Δt = C Δx/(c_L + v)`, a contact time of the
+/// order of the elastic Hertz estimate `2.87 (m²/(R E*² vₙ))^{1/5}`, and at most
+/// `(start_gap/vₙ + t_c + relaxation_time)/Δt` steps.
+#[derive(Debug, Clone, Copy)]
+pub struct ImpactCost {
+    /// Acoustic time step (s).
+    pub dt: f64,
+    /// Hertz contact time estimate (s).
+    pub contact_time: f64,
+    /// Upper estimate of the steps per impact.
+    pub steps: f64,
+    /// The relaxation cap (s), for the warning.
+    relaxation_time: f64,
+    max_impact_time: f64,
+}
+
+impl ImpactCost {
+    /// A one-line warning when the steps per impact are absurd ([`ABSURD_STEPS_PER_IMPACT`]),
+    /// naming the time that makes them so.
+    pub fn warning(&self) -> Option<String> {
+        if self.steps.is_finite() && self.steps <= ABSURD_STEPS_PER_IMPACT {
+            return None;
+        }
+        let (key, t) = if self.relaxation_time >= self.max_impact_time {
+            ("numerics.relaxation_time", self.relaxation_time)
+        } else {
+            ("numerics.max_impact_time", self.max_impact_time)
+        };
+        Some(format!(
+            "about {:.2e} steps per impact (Δt {:.3e} s): {key} = {t:e} s is far longer than the ≈ {:.1e} s an \
+             impact needs",
+            self.steps, self.dt, self.contact_time
+        ))
+    }
+}
+
+/// See [`ImpactCost`].
+pub fn expected_steps_per_impact(case: &ResolvedCase, mat: &Material) -> ImpactCost {
+    let dt = case.numerics.cfl * case.target.finest_spacing / (mat.longitudinal_wave_speed() + case.erodent.velocity);
+    let m = case.erodent_mass();
+    let r = 0.5 * case.erodent.diameter;
+    let e_star = contact_params(case, mat).effective_modulus;
+    let vn = case.erodent.velocity * case.erodent.angle_deg.to_radians().sin();
+    let tc = 2.87 * (m * m / (r * e_star * e_star * vn)).powf(0.2);
+    let n = &case.numerics;
+    let t_imp = case.erodent.start_gap / vn + tc.min(n.max_impact_time) + n.relaxation_time;
+    ImpactCost {
+        dt,
+        contact_time: tc,
+        steps: t_imp / dt,
+        relaxation_time: n.relaxation_time,
+        max_impact_time: n.max_impact_time,
+    }
+}
+
 /// Model enum from the case's model name.
 pub fn model_of(case: &ResolvedCase, file: &str) -> Result<ModelName, InputError> {
     ModelName::ALL
@@ -125,7 +268,13 @@ pub fn prepare(
     resume: bool,
     verbosity: i8,
 ) -> Result<Simulation, FvpmError> {
+    check_target_size(&case, case_label, memory_limit())?;
     let mat = load_material(&case, case_path, case_label)?;
+    if let Some(w) = expected_steps_per_impact(&case, &mat).warning() {
+        if verbosity >= 0 {
+            eprintln!("{case_label}: warning: {w}");
+        }
+    }
     let out_err =
         |e: std::io::Error| InputError::new(out_dir.display().to_string(), "--out", format!("cannot be written: {e}"));
     std::fs::create_dir_all(out_dir).map_err(out_err)?;
