@@ -52,9 +52,9 @@
 //! | [`material`] | the pure `Constitutive` trait, EOS, radial return, strength and damage models, material files |
 //! | [`contact`] | rigid spheres, Hertz penalty, friction, impact records |
 //! | [`solver`] | one time step: kinematics, fluxes, constitutive update, contact, removal, ALE shifting |
-//! | [`run`] | the impact loop, impact sequence, steady-state detection, checkpoints, sweeps, calibration (Nelder–Mead) |
+//! | [`run`] | the impact loop, impact sequence, steady-state detection, crater geometry, checkpoints, sweeps, calibration (Nelder–Mead) |
 //! | [`case`] | case, sweep and calibration files (serde, validation) |
-//! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields, checkpoints |
+//! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields and their XDMF sidecar, checkpoints |
 //! | [`diagnostics`] | geometry-quality report |
 //! | [`correlations`] | analytical erosion models (Finnie, Bitter, semi-empirical, Dong et al.) |
 //! | [`cli`] | the `fvpm` command line |

@@ -61,11 +61,11 @@ fn quickstart_erodes_says_so_writes_every_contract_file_and_field_and_is_bitwise
     let a = out_dir("t2");
     let stdout = run_quickstart(&a, 2, None);
     // The result block: what the run found and where its files are.
-    for line in ["erosion rate", "eroded mass", "removed particles", "wall time", "output", "plot_erosion.py"] {
+    for line in ["erosion rate", "eroded mass", "removed particles", "wall time", "output", "postprocess/report.py"] {
         assert!(stdout.contains(line), "result block lacks {line:?}:\n{stdout}");
     }
     assert!(stdout.contains(&a.display().to_string()), "result block must name the output folder:\n{stdout}");
-    for f in ["case.toml", "summary.json", "impacts.csv", "fields.vtkhdf", "checkpoint.h5"] {
+    for f in ["case.toml", "summary.json", "impacts.csv", "fields.vtkhdf", "fields.xdmf", "checkpoint.h5"] {
         assert!(a.join(f).is_file(), "missing {f}");
     }
     let text = std::fs::read_to_string(a.join("summary.json")).expect("summary");
@@ -79,6 +79,10 @@ fn quickstart_erodes_says_so_writes_every_contract_file_and_field_and_is_bitwise
     // The quickstart erodes (its brittle stand-in damage set, cases/quickstart.toml).
     let removed: u64 = s["impacts"].as_array().unwrap().iter().map(|i| i["failed_particles"].as_u64().unwrap()).sum();
     assert!(s["eroded_mass_kg"].as_f64().unwrap() > 0.0 && removed >= 5, "quickstart eroded {removed} particles");
+    // Removing surface particles leaves a crater at least half a spacing (10 µm) deep.
+    let depth = s["crater_depth_m"].as_f64().unwrap();
+    assert!(depth > 5e-6 && s["crater_volume_m3"].as_f64().unwrap() > 0.0, "crater depth {depth:e}");
+    assert!(stdout.contains("crater        depth"), "{stdout}");
     let imp = &s["impacts"][0];
     for k in IMPACT_FIELDS {
         assert!(imp.get(*k).is_some(), "impacts[0] lacks {k}");

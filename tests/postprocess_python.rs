@@ -165,6 +165,9 @@ fn python_postprocessing_reads_rust_output() {
         mean_stress_at_failure_pa: Some(1.2e9),
         timed_out_impacts: 0,
         failures_at_strain_floor: 0,
+        crater_depth_m: 0.0,
+        lip_height_m: 0.0,
+        crater_volume_m3: 0.0,
         steps: 1000,
         wall_time_s: 1.0,
         particle_steps_per_s: 1e5,
@@ -257,4 +260,52 @@ print("ok", f)
     } else {
         eprintln!("postprocess_python: output kept in {}", dir.display());
     }
+}
+
+/// `postprocess/report.py RUN_DIR` on a real (tiny, two-impact) run through the binary: the
+/// four figures are PNG images of some size and `index.md` links each of them; the run's
+/// `fields.xdmf` opens in VTK's Xdmf2 reader with every step and the VTKHDF's values.
+#[test]
+fn the_run_report_writes_its_figures_and_index_and_the_xdmf_sidecar_reads_as_the_vtkhdf() {
+    let Some(py) = python() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("fvpm-report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_fvpm"))
+        .current_dir(root)
+        .args(["-q", "run", "cases/tests/tiny-2impacts.toml", "--threads", "1", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    run(&py, &[root.join("postprocess/report.py").to_str().unwrap(), dir.to_str().unwrap()]);
+    let index = std::fs::read_to_string(dir.join("report/index.md")).unwrap();
+    for png in ["erosion.png", "impacts.png", "section.png", "surface.png"] {
+        check_png(&dir.join("report").join(png), 10_000);
+        assert!(index.contains(&format!("]({png})")), "index.md does not link {png}:\n{index}");
+    }
+    assert!(index.contains("crater: depth"), "{index}");
+
+    // The XDMF sidecar through VTK's Xdmf2 reader (the reader of ParaView 5.9–5.11): every
+    // step, and the last step's points and damage equal to the VTKHDF rows.
+    let check = r#"
+import sys, h5py, numpy as np
+from vtkmodules.vtkIOXdmf2 import vtkXdmfReader
+from vtkmodules.vtkCommonExecutionModel import vtkStreamingDemandDrivenPipeline as S
+from vtkmodules.util.numpy_support import vtk_to_numpy
+d = sys.argv[1]
+r = vtkXdmfReader(); r.SetFileName(d + "/fields.xdmf"); r.UpdateInformation()
+ts = r.GetOutputInformation(0).Get(S.TIME_STEPS())
+with h5py.File(d + "/fields.vtkhdf", "r") as h:
+    k = int(h["VTKHDF/Steps"].attrs["NSteps"]) - 1
+    assert len(ts) == k + 1, (len(ts), k + 1)
+    o, n = int(h["VTKHDF/Steps/PointOffsets"][k]), int(h["VTKHDF/NumberOfPoints"][k])
+    r.UpdateTimeStep(ts[-1]); g = r.GetOutputDataObject(0)
+    assert g.GetNumberOfPoints() == n, (g.GetNumberOfPoints(), n)
+    assert np.array_equal(vtk_to_numpy(g.GetPoints().GetData()), h["VTKHDF/Points"][o:o + n])
+    assert np.array_equal(vtk_to_numpy(g.GetPointData().GetArray("damage")), h["VTKHDF/PointData/damage"][o:o + n])
+print("xdmf ok", len(ts))
+"#;
+    run(&py, &["-c", check, dir.to_str().unwrap()]);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -75,15 +75,19 @@ pub fn result_block(s: &Summary, dir: &Path, budget: usize) -> String {
     format!(
         "\nresult\n  erosion rate  {rate}\n  impacts       {}{stopped}, erodent mass {:.4e} kg\n  \
          eroded mass   {:.4e} kg = {removed} removed particles ({:.3} mg/g of the initial target {:.4e} kg)\n  \
+         crater        depth {:.2} µm, lip {:.2} µm, net volume {:.3e} m³ below the original surface\n  \
          wall time     {:.1} s, {} steps, {:.3e} particle-steps/s on {} thread{}\n  \
-         output        {d}/ (summary.json, impacts.csv, fields.vtkhdf, checkpoint.h5)\n  \
-         next          .venv/bin/python postprocess/plot_erosion.py {d} {d}/erosion.png\n                \
-         open {d}/fields.vtkhdf in ParaView (5.12 or later)\n",
+         output        {d}/ (summary.json, impacts.csv, fields.vtkhdf + fields.xdmf, checkpoint.h5)\n  \
+         next          .venv/bin/python postprocess/report.py {d}   (figures into {d}/report/)\n                \
+         open {d}/fields.vtkhdf in ParaView ≥ 5.12, {d}/fields.xdmf in 5.9–5.11\n",
         s.n_impacts,
         s.erodent_mass_kg,
         s.eroded_mass_kg,
         1e3 * s.eroded_mass_kg / s.initial_target_mass_kg.max(f64::MIN_POSITIVE),
         s.initial_target_mass_kg,
+        1e6 * s.crater_depth_m,
+        1e6 * s.lip_height_m,
+        s.crater_volume_m3,
         s.wall_time_s,
         s.steps,
         s.particle_steps_per_s,

@@ -8,6 +8,7 @@ pub mod atomic;
 pub mod checkpoint;
 pub mod summary;
 pub mod vtkhdf;
+pub mod xdmf;
 
 use std::path::Path;
 

@@ -118,6 +118,16 @@ pub struct ImpactRecord {
     /// See [`ImpactRecord::steps_approach`].
     #[serde(default)]
     pub steps_relaxation: u64,
+    /// Crater depth after the impact: the deepest point of the top surface (union of supports)
+    /// below the original surface over the finest box (m, `run::crater`).
+    #[serde(default)]
+    pub crater_depth_m: f64,
+    /// Highest point of the top surface above the original surface (the lip), m.
+    #[serde(default)]
+    pub lip_height_m: f64,
+    /// Net volume below the original surface, `Σ (H₀ − H) ΔA` (m³).
+    #[serde(default)]
+    pub crater_volume_m3: f64,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -172,6 +182,15 @@ pub struct Summary {
     /// (`johnson-cook.damage.min_failure_strain`) rather than the formula.
     #[serde(default)]
     pub failures_at_strain_floor: usize,
+    /// Crater depth after the last impact (m; [`ImpactRecord::crater_depth_m`]).
+    #[serde(default)]
+    pub crater_depth_m: f64,
+    /// Lip height after the last impact (m).
+    #[serde(default)]
+    pub lip_height_m: f64,
+    /// Net crater volume after the last impact (m³).
+    #[serde(default)]
+    pub crater_volume_m3: f64,
     /// Impacts whose sphere was taken away at `numerics.max_impact_time` (see
     /// [`ImpactRecord::timed_out`]).
     #[serde(default)]
@@ -235,6 +254,9 @@ impl Summary {
             mean_stress_at_failure_pa: None,
             timed_out_impacts: 0,
             failures_at_strain_floor: 0,
+            crater_depth_m: 0.0,
+            lip_height_m: 0.0,
+            crater_volume_m3: 0.0,
             steps: 0,
             wall_time_s: 0.0,
             particle_steps_per_s: 0.0,
@@ -279,7 +301,9 @@ pub fn impacts_csv_header() -> Vec<String> {
     h.push("mean_stress_at_failure_Pa".to_string());
     h.push("friction_impulse_N_s".to_string());
     h.push("timed_out".to_string());
-    for n in ["steps_approach", "steps_contact", "steps_relaxation"] {
+    for n in
+        ["steps_approach", "steps_contact", "steps_relaxation", "crater_depth_m", "lip_height_m", "crater_volume_m3"]
+    {
         h.push(n.to_string());
     }
     h
@@ -330,6 +354,9 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         fields.push(u8::from(r.timed_out).to_string());
         for n in [r.steps_approach, r.steps_contact, r.steps_relaxation] {
             fields.push(n.to_string());
+        }
+        for v in [r.crater_depth_m, r.lip_height_m, r.crater_volume_m3] {
+            fields.push(format_f64(v));
         }
         let _ = writeln!(s, "{}", fields.join(","));
     }
@@ -401,6 +428,9 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             steps_approach: int(34)? as u64,
             steps_contact: int(35)? as u64,
             steps_relaxation: int(36)? as u64,
+            crater_depth_m: num(37)?,
+            lip_height_m: num(38)?,
+            crater_volume_m3: num(39)?,
         });
     }
     Ok(out)
@@ -461,6 +491,9 @@ mod tests {
                     steps_approach: 7,
                     steps_contact: 400 + i as u64,
                     steps_relaxation: 300,
+                    crater_depth_m: 1e-6 * r(),
+                    lip_height_m: 1e-7 * r(),
+                    crater_volume_m3: 1e-16 * r(),
                 }
             })
             .collect()
@@ -491,6 +524,9 @@ mod tests {
             mean_stress_at_failure_pa: None,
             timed_out_impacts: 0,
             failures_at_strain_floor: 0,
+            crater_depth_m: 0.0,
+            lip_height_m: 0.0,
+            crater_volume_m3: 0.0,
             steps: 1_000_000,
             wall_time_s: 12.5,
             particle_steps_per_s: 3.3e6,
@@ -608,7 +644,7 @@ mod tests {
         // Columns added later come after the older ones, so readers by position keep working.
         let pos = |n: &str| h.iter().position(|c| c == n).unwrap();
         assert!(pos("cumulative_eroded_mass_kg") < pos("lost_domain_mass_kg"));
-        assert_eq!(h.last().map(String::as_str), Some("steps_relaxation"));
+        assert_eq!(h.last().map(String::as_str), Some("crater_volume_m3"));
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {

@@ -1,6 +1,7 @@
 //! `fields.vtkhdf`: particle fields over time in VTK's HDF5 format (VTKHDF 2.2), `PolyData`
 //! with one vertex cell per particle and a transient `Steps` group. `pyvista.read()`, VTK ≥ 9.3
-//! (`vtkHDFReader`) and ParaView ≥ 5.12 open it directly.
+//! (`vtkHDFReader`) and ParaView ≥ 5.12 open it directly; older ParaView (5.9–5.11) opens the
+//! `fields.xdmf` sidecar written beside it after every step ([`super::xdmf`]).
 //!
 //! # Layout (VTKHDF specification, PolyData + transient data)
 //!
@@ -186,6 +187,7 @@ impl VtkHdfWriter {
             new_1d::<i64>(&pdo, name, STEP_CHUNK, path)?;
         }
         file.close().map_err(e("close"))?;
+        super::xdmf::write_sidecar(path, &[])?;
         Ok(VtkHdfWriter { path: path.to_path_buf(), n_steps: 0, n_points: 0 })
     }
 
@@ -214,7 +216,9 @@ impl VtkHdfWriter {
         let keep = values.iter().take(self.n_steps).take_while(|t| **t <= time).count();
         self.n_points = truncate_to_steps(&root, keep, &path)?;
         steps.attr("NSteps").and_then(|a| a.write_scalar(&(keep as i64))).map_err(h5err(&path, "write NSteps"))?;
+        let rows = step_rows(&root, keep, &path)?;
         file.close().map_err(h5err(&path, "close"))?;
+        super::xdmf::write_sidecar(&path, &rows)?;
         self.n_steps = keep;
         Ok(keep)
     }
@@ -306,11 +310,27 @@ impl VtkHdfWriter {
 
         // 4. Commit mark, then close (flushes everything to the OS).
         steps.attr("NSteps").and_then(|a| a.write_scalar(&((step + 1) as i64))).map_err(e("write NSteps"))?;
+        let rows = step_rows(&root, step + 1, p)?;
         file.close().map_err(e("close"))?;
+        // The XDMF sidecar for older readers (`io::xdmf`), after the commit.
+        super::xdmf::write_sidecar(p, &rows)?;
         self.n_steps += 1;
         self.n_points += n as u64;
         Ok(())
     }
+}
+
+/// Time, point count and first row of the first `n_steps` steps (for the XDMF sidecar).
+fn step_rows(root: &Group, n_steps: usize, path: &Path) -> Result<Vec<super::xdmf::StepRows>, IoError> {
+    let steps = group(root, "Steps", path)?;
+    let times: Vec<f64> = dataset(&steps, "Values", path)?.read_raw().map_err(h5err(path, "read Steps/Values"))?;
+    let offs: Vec<i64> =
+        dataset(&steps, "PointOffsets", path)?.read_raw().map_err(h5err(path, "read Steps/PointOffsets"))?;
+    let counts: Vec<i64> =
+        dataset(root, "NumberOfPoints", path)?.read_raw().map_err(h5err(path, "read NumberOfPoints"))?;
+    Ok((0..n_steps.min(times.len()).min(offs.len()).min(counts.len()))
+        .map(|k| super::xdmf::StepRows { time: times[k], n: counts[k] as u64, offset: offs[k] as u64 })
+        .collect())
 }
 
 fn scalar_field(ps: &Particles, name: &str) -> Vec<f64> {

@@ -184,6 +184,10 @@ pub fn impact_record(
         steps_approach: cur.steps[0],
         steps_contact: cur.steps[1],
         steps_relaxation: cur.steps[2],
+        // Set by the loop, which holds the initial surface (`run::crater`).
+        crater_depth_m: 0.0,
+        lip_height_m: 0.0,
+        crater_volume_m3: 0.0,
     }
 }
 

@@ -12,6 +12,7 @@
 //! step boundary with a checkpoint, so `--resume` continues bitwise where the run stopped.
 
 pub mod calibrate;
+pub mod crater;
 pub mod impacts;
 pub mod nelder_mead;
 pub mod setup;
@@ -145,6 +146,9 @@ pub struct Simulation {
     pub max_steps: Option<u64>,
     /// The failure being returned was already written to `summary.json`.
     pub failure_reported: bool,
+    /// Top-surface height map of the initial lattice (the crater reference, [`crater`]); rebuilt
+    /// from the case on `--resume`, so it is not checkpointed.
+    pub initial_surface: crater::HeightMap,
 }
 
 /// How a call to [`Simulation::run`] ended.
@@ -399,7 +403,11 @@ impl Simulation {
                 }
                 self.solver.params.global_damping = 0.0;
                 let cur = self.state.current.take().expect("current impact");
-                let rec = impacts::impact_record(&self.case, &cur, &self.points[cur.index], w, &self.state.impacts);
+                let mut rec = impacts::impact_record(&self.case, &cur, &self.points[cur.index], w, &self.state.impacts);
+                let s0 = &self.initial_surface;
+                let now = s0.same_grid(&w.particles);
+                let g = crater::crater_geometry(s0, &now);
+                (rec.crater_depth_m, rec.lip_height_m, rec.crater_volume_m3) = (g.depth_m, g.lip_height_m, g.volume_m3);
                 self.state.impacts.push(rec);
                 true
             }
@@ -499,6 +507,9 @@ pub fn build_summary(
         mean_stress_at_failure_pa: mean(damage_failures().map(|f| f.stress_at_failure)),
         timed_out_impacts: sim.state.impacts.iter().filter(|r| r.timed_out).count(),
         failures_at_strain_floor: damage_failures().filter(|f| f.at_strain_floor).count(),
+        crater_depth_m: sim.state.impacts.last().map_or(0.0, |r| r.crater_depth_m),
+        lip_height_m: sim.state.impacts.last().map_or(0.0, |r| r.lip_height_m),
+        crater_volume_m3: sim.state.impacts.last().map_or(0.0, |r| r.crater_volume_m3),
         steps: w.steps,
         wall_time_s: total_wall,
         particle_steps_per_s: if wall > 0.0 { particle_steps / wall } else { 0.0 },

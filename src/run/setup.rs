@@ -286,6 +286,10 @@ pub fn prepare(
     let contact = contact_params(&case, &mat);
     let relax = relaxation_damping(&case, &mat);
     let fresh = target_spec(&case).build();
+    // The crater reference: the top of the initial lattice over the finest box, sampled at half
+    // the finest spacing.
+    let initial_surface =
+        super::crater::HeightMap::of(&fresh, 0.5 * case.target.fine_width, 0.5 * case.target.finest_spacing);
     let state = if resume {
         let ck = out.checkpoint();
         let bad = |reason: String| FvpmError::Input(InputError::new(ck.display().to_string(), "--resume", reason));
@@ -331,6 +335,7 @@ pub fn prepare(
         verbosity,
         max_steps: None,
         failure_reported: false,
+        initial_surface,
     })
 }
 
