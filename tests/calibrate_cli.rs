@@ -69,6 +69,10 @@ fn summaries(out: &Path, k: usize) -> Vec<PathBuf> {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn a_tiny_calibration_writes_every_point_and_resumes_without_rerunning() {
     let dir = scratch("tiny");
     let out = dir.join("out");
@@ -166,6 +170,10 @@ fn a_tiny_calibration_writes_every_point_and_resumes_without_rerunning() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn a_calibration_stopped_by_sigterm_resumes_to_completion() {
     let dir = scratch("sigterm");
     let file = tiny_file(&dir, 1);
@@ -211,6 +219,10 @@ fn binary(args: &[&str]) -> (Option<i32>, String) {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn bad_calibration_input_exits_2_with_one_line_naming_file_and_key() {
     let dir = scratch("bad");
     let good = read(&tiny_file(&dir, 3));
@@ -281,6 +293,10 @@ fn bad_calibration_input_exits_2_with_one_line_naming_file_and_key() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn shipped_calibration_files_load() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases").join("calibration");
     let mut n = 0;

@@ -57,6 +57,10 @@ const IMPACT_FIELDS: &[&str] = &[
 ];
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn quickstart_erodes_says_so_writes_every_contract_file_and_field_and_is_bitwise_deterministic() {
     let a = out_dir("t2");
     let stdout = run_quickstart(&a, 2, None);

@@ -4,6 +4,10 @@
 use std::process::Command;
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
     let dir = std::env::temp_dir().join(format!("fvpm-erosion20-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

@@ -309,3 +309,53 @@ print("xdmf ok", len(ts))
     run(&py, &["-c", check, dir.to_str().unwrap()]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A reader holding `fields.vtkhdf` open (a postprocess script, ParaView) does not stop the
+/// run that appends to it. HDF5 ≥ 1.10.7 flock()s the files it opens; with that lock the
+/// run's next append failed with "unable to lock file, errno = 11" (measured: exit 1 with
+/// `HDF5_USE_FILE_LOCKING=TRUE`), which `fvpm` now turns off in `main` unless the user sets it.
+#[test]
+fn a_reader_holding_the_fields_file_open_does_not_stop_the_run_appending_to_it() {
+    let Some(py) = python() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("fvpm-lock-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let fvpm = |impacts: &str, resume: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_fvpm"));
+        c.current_dir(root)
+            .args(["-q", "run", "cases/tests/tiny-2impacts.toml", "--threads", "1", "--impacts", impacts, "--out"])
+            .arg(&dir)
+            // The binary's own default, not the test harness's (.cargo/config.toml).
+            .env_remove("HDF5_USE_FILE_LOCKING");
+        if resume {
+            c.arg("--resume");
+        }
+        c.output().unwrap()
+    };
+    let first = fvpm("1", false);
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    // The reader locks the file (HDF5's default) and keeps it open while the run goes on.
+    let fields = dir.join("fields.vtkhdf");
+    let mut reader = Command::new(&py)
+        .args([
+            "-c",
+            "import sys, time, h5py; f = h5py.File(sys.argv[1], 'r'); print('open', flush=True); time.sleep(8)",
+        ])
+        .arg(&fields)
+        .env("HDF5_USE_FILE_LOCKING", "TRUE")
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(reader.stdout.take().unwrap()), &mut line).unwrap();
+    assert_eq!(line.trim(), "open");
+    let second = fvpm("2", true);
+    let _ = reader.kill();
+    let _ = reader.wait();
+    assert!(
+        second.status.success(),
+        "the run failed while a reader held the file: {}",
+        String::from_utf8_lossy(&second.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

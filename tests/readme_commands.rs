@@ -5,6 +5,10 @@
 use std::process::Command;
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn readme_running_studies_commands_run_from_the_repository_root() {
     let root = env!("CARGO_MANIFEST_DIR");
     let readme = std::fs::read_to_string(format!("{root}/README.md")).expect("README");

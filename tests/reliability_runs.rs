@@ -87,6 +87,10 @@ fn real_checkpoint(name: &str) -> PathBuf {
 // ------------------------------------------------------------------------------- bad input
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn an_output_folder_that_cannot_be_created_exits_2() {
     let dir = scratch("out-under-file");
     let file = dir.join("plain-file");
@@ -103,6 +107,10 @@ fn an_output_folder_that_cannot_be_created_exits_2() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn resume_without_a_checkpoint_exits_2() {
     let dir = scratch("resume-none");
     let ck = dir.join("checkpoint.h5");
@@ -111,6 +119,10 @@ fn resume_without_a_checkpoint_exits_2() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn resume_from_a_corrupt_checkpoint_exits_2() {
     // Seeded random bytes, and the same behind a real HDF5 signature.
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
@@ -156,6 +168,10 @@ fn resume_from_a_corrupt_checkpoint_exits_2() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn resume_from_a_foreign_hdf5_file_exits_2() {
     let dir = scratch("resume-foreign");
     let ck = dir.join("checkpoint.h5");
@@ -190,6 +206,10 @@ fn resume_from_a_foreign_hdf5_file_exits_2() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn resume_with_a_checkpoint_of_another_case_exits_2() {
     let out = real_checkpoint("resume-other-case");
     let ck = out.join("checkpoint.h5");
@@ -219,6 +239,10 @@ fn resume_with_a_checkpoint_of_another_case_exits_2() {
 // ------------------------------------------------------------------------------ failing run
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn a_sphere_aimed_beside_a_crater_lip_starts_clear_of_it_and_loses_energy() {
     // Before the sphere was placed clear of raised material, impact 5 of this case started 7 µm
     // inside a crater lip: F_max 10 kN in the first step, restitution 23, energy × 32.
@@ -241,6 +265,10 @@ fn a_sphere_aimed_beside_a_crater_lip_starts_clear_of_it_and_loses_energy() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn a_run_that_blows_up_stops_cleanly_with_exit_1() {
     let dir = scratch("blow-up");
     let out = dir.join("out");
@@ -346,6 +374,10 @@ fn assert_same_results(what: &str, a: &Path, b: &Path, with_state: bool) {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn runs_are_bitwise_identical_run_to_run_and_across_thread_counts() {
     let dir = scratch("determinism");
     let outs: Vec<PathBuf> = ["t2-a", "t2-b", "t1"].iter().map(|n| dir.join(n)).collect();
@@ -423,6 +455,10 @@ fn run_args(out: &str, resume: bool) -> Vec<&str> {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
     let dir = scratch("kill");
     let reference = dir.join("reference");
@@ -503,6 +539,10 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn sigterm_stops_with_exit_0_a_running_status_and_a_checkpoint_that_resumes() {
     let dir = scratch("term");
     let reference = dir.join("reference");

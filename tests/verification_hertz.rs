@@ -15,6 +15,10 @@ use fvpm::particles::lattice::TargetSpec;
 use fvpm::solver::SolverParams;
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz() {
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
     let (rs, rho_s, v0) = (1.0e-3, 3100.0, 10.0);

@@ -54,6 +54,10 @@ fn restitution(v0: f64) -> (f64, usize, usize) {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn restitution_falls_with_velocity_within_elastic_plastic_theory_band() {
     let band = [(10.0, 0.4477, 0.8633), (30.0, 0.3407, 0.6560), (60.0, 0.2866, 0.5516)];
     let mut last = f64::INFINITY;

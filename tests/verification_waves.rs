@@ -141,6 +141,10 @@ fn bulk_phase_speed(ppw: f64, curvature_clip: f64, travel_wavelengths: f64) -> (
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_at_20_ppw() {
     // Phase speed of the bulk lattice at 20 and 40 particles per wavelength, with the default
     // curvature-corrected traction and, for comparison, the central traction alone. On a
@@ -183,6 +187,10 @@ fn elastic_plane_wave_in_bulk_travels_at_longitudinal_speed_within_one_percent_a
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn elastic_wave_dissipation_falls_with_resolution() {
     // Numerical dissipation over two wavelengths of travel at 10 and 20 ppw (3×3 column).
     let loss10 = packet_energy_loss(10.0, 2.0, 3);
@@ -200,6 +208,10 @@ fn elastic_wave_dissipation_falls_with_resolution() {
 }
 
 #[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
 fn odd_even_velocity_mode_decays() {
     // u_x = (−1)^i on a free block: the central gradient vanishes, only the Riemann term acts.
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");

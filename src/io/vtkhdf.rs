@@ -55,7 +55,9 @@
 //!
 //! The writer keeps no HDF5 handle between steps: each `write_step` opens the file, appends,
 //! and closes it, so between steps the file is complete and consistent on disk (and not locked:
-//! post-processing can read it while the run goes on). Within a step the order is: bulk data
+//! post-processing can read it while the run goes on — `fvpm` turns HDF5's own flock() locking
+//! off, `HDF5_USE_FILE_LOCKING=FALSE` in `main`, since a reader or a child process holding the
+//! file open made the next append fail with "unable to lock file"). Within a step the order is: bulk data
 //! (points, point arrays, cells), then the per-step counts, then the `Steps` offsets, and the
 //! `NSteps` attribute last; `NSteps` is the commit mark. A run killed
 //!
