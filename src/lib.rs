@@ -51,7 +51,7 @@
 //! | [`geometry`] | exact Γ, β, βᵇ and volumes of top-hat kernels |
 //! | [`material`] | the pure `Constitutive` trait, EOS, radial return, strength and damage models, material files |
 //! | [`contact`] | rigid spheres, Hertz penalty, friction, impact records |
-//! | [`solver`] | one time step: kinematics, fluxes, constitutive update, contact, removal, ALE shifting |
+//! | [`solver`] | one time step in named stages, a file each: `state` (the world), `params`, `workspace`, `time_step`, `integrator` (kicks, drift, body forces), `geometry_refresh`, `kinematics`, `constitutive`, `fluxes`, `contact_forces`, `removal`, `ale` |
 //! | [`run`] | the impact loop, impact sequence, steady-state detection, crater geometry, checkpoints, sweeps, calibration (Nelder–Mead) |
 //! | [`case`] | case, sweep and calibration files (serde, validation) |
 //! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields and their XDMF sidecar, checkpoints |

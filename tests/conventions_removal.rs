@@ -144,7 +144,8 @@ fn a_chip_hanging_by_a_sliver_of_support_overlap_is_detached_and_booked_as_erode
         .fold(0.0, f64::max);
     eprintln!("largest chip–block |β|/Δx² = {sliver:.4e}");
     assert!(sliver < s.params.connection_area_fraction, "sliver |β|/Δx² = {sliver:.3e}");
-    let connected = removal::connected_to_base(&s, &w.particles);
+    let connected =
+        removal::connected_to_base(&s.geometry, s.neighbours.exact(), s.params.connection_area_fraction, &w.particles);
     assert!(!connected[chip[0]] && !connected[chip[1]], "the chip is detached");
     assert!(connected[..n - 2].iter().all(|&c| c), "the block itself is connected");
     // A failure elsewhere triggers the removal pass, which takes the chip as a fragment.
@@ -176,7 +177,14 @@ fn an_intact_lattice_is_connected_through_its_face_edge_and_corner_pairs_but_not
     let f = s.params.connection_area_fraction;
     eprintln!("|β|/Δx²: nearest pairs ≥ {near_lo:.4}, (2,0,0) pairs ≤ {far_hi:.4}, threshold {f}");
     assert!(far_hi < f && f < near_lo, "threshold {f} must lie in ({far_hi:.4}, {near_lo:.4})");
-    assert!(removal::connected_to_base(&s, &w.particles).iter().all(|&c| c));
+    assert!(removal::connected_to_base(
+        &s.geometry,
+        s.neighbours.exact(),
+        s.params.connection_area_fraction,
+        &w.particles
+    )
+    .iter()
+    .all(|&c| c));
 }
 
 #[test]

@@ -217,9 +217,8 @@ impl Simulation {
                 self.write_summary(RunStatus::Running, None, start, *particle_steps)?;
                 return Ok(RunOutcome::Interrupted);
             }
-            let dt = self.solver.stable_dt(&self.state.world);
             let n = self.state.world.particles.len() as f64;
-            let info = match self.solver.step(&mut self.state.world, dt) {
+            let info = match self.solver.advance(&mut self.state.world) {
                 Ok(i) => i,
                 Err(e) => {
                     let reason = e.to_string();

@@ -243,6 +243,68 @@ pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec
     });
 }
 
+/// Scratch of the flux stage: stress gradients per particle, `sᵢ Mᵢ⁻ᵀ`, and the pair forces
+/// and powers per neighbour slot.
+#[derive(Debug, Default)]
+pub struct FluxScratch {
+    pub(super) stress_grad: Vec<StressGradient>,
+    pub(super) s_corr: Vec<Mat3>,
+    pub(super) pair_force: Vec<Vec3>,
+    pub(super) pair_power: Vec<[f64; 2]>,
+}
+
+/// Options of the flux evaluation (from [`super::SolverParams`] and the material).
+#[derive(Clone, Copy, Debug)]
+pub struct FluxOptions {
+    /// Longitudinal wave speed c_L (m/s).
+    pub c_long: f64,
+    /// Shear wave speed c_S (m/s).
+    pub c_shear: f64,
+    /// Use the limited linear reconstruction of the velocity jump.
+    pub reconstruct: bool,
+    /// Clip κ of the curvature correction (0 = central traction only).
+    pub curvature_clip: f64,
+}
+
+/// Flux stage of a step: the internal force `fᵢ = Σⱼ Fᵢⱼ` of every particle into `force` (N),
+/// from the stress gradients (when κ > 0), pass A and pass B. Returns the powers
+/// `[Σ_s −F_Riemann·Δu, Σ_s −Fᶜ·Δu]` (W) of all pairs, summed in a fixed order.
+#[allow(clippy::too_many_arguments)]
+pub fn internal_forces_into(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    p: &crate::particles::Particles,
+    l: &[Mat3],
+    minv: &[Mat3],
+    opts: FluxOptions,
+    scratch: &mut FluxScratch,
+    force: &mut Vec<Vec3>,
+) -> [f64; 2] {
+    let kap = opts.curvature_clip;
+    if kap > 0.0 {
+        stress_gradients_into(geom, nb, &p.pressure, &p.stress_dev, &p.volume, minv, &mut scratch.stress_grad);
+    }
+    let inp = FluxInput {
+        x: &p.position,
+        u: &p.velocity,
+        rho: &p.density,
+        p: &p.pressure,
+        s: &p.stress_dev,
+        l,
+        minv,
+        c_long: opts.c_long,
+        c_shear: opts.c_shear,
+        reconstruct: opts.reconstruct,
+        stress_grad: if kap > 0.0 { Some(&scratch.stress_grad) } else { None },
+        curvature_clip: kap,
+    };
+    pair_forces_into(&inp, geom, nb, &mut scratch.s_corr, &mut scratch.pair_force, &mut scratch.pair_power);
+    force.resize(p.len(), Vec3::zeros());
+    gather_forces_into(nb, &scratch.pair_force, force);
+    let pw = &scratch.pair_power;
+    [crate::par::chunked_sum(pw.len(), |s| pw[s][0]), crate::par::chunked_sum(pw.len(), |s| pw[s][1])]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

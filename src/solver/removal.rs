@@ -27,11 +27,15 @@
 //! the finer of the two: a chip hanging by a sliver of support overlap is detached.
 
 use super::{FailureRecord, Solver, StepError, World};
+use crate::geometry::Geometry;
 use crate::material::damage::triaxiality;
+use crate::neighbours::NeighbourCsr;
 use crate::particles::Particles;
 use std::collections::VecDeque;
 
-/// Removes failed particles and detached fragments; returns how many were removed.
+/// Removes failed particles and detached fragments; returns how many were removed. It takes
+/// the solver whole because a removal rebuilds its state: neighbour lists, exact geometry,
+/// weights and the ALE reference of the surviving particles.
 pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, StepError> {
     let failed = world.particles.plastic.iter().any(|s| s.damage >= 1.0);
     if !failed {
@@ -50,17 +54,17 @@ pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, St
         if world.particles.fixed.iter().all(|f| !f) {
             break; // no base to be connected to (free-body tests)
         }
-        keep = connected_to_base(solver, &world.particles);
+        let frac = solver.params.connection_area_fraction;
+        keep = connected_to_base(&solver.geometry, solver.neighbours.exact(), frac, &world.particles);
         fragment = true;
     }
     Ok(total)
 }
 
 /// Flood fill from the fixed base over the pairs whose interface area |βᵢⱼ| reaches
-/// `connection_area_fraction · min(Δxᵢ, Δxⱼ)²`; `true` for every particle reached.
-pub fn connected_to_base(solver: &Solver, p: &Particles) -> Vec<bool> {
-    let nb = solver.neighbours.exact();
-    let frac = solver.params.connection_area_fraction;
+/// `frac · min(Δxᵢ, Δxⱼ)²` (`frac` = [`super::SolverParams::connection_area_fraction`]);
+/// `true` for every particle reached.
+pub fn connected_to_base(geometry: &Geometry, nb: &NeighbourCsr, frac: f64, p: &Particles) -> Vec<bool> {
     let mut reached = vec![false; p.len()];
     let mut queue: VecDeque<usize> = (0..p.len()).filter(|&i| p.fixed[i]).collect();
     for &i in &queue {
@@ -73,7 +77,7 @@ pub fn connected_to_base(solver: &Solver, p: &Particles) -> Vec<bool> {
                 continue;
             }
             let dx = p.spacing[i].min(p.spacing[j]);
-            if solver.geometry.beta(nb, s).norm() >= frac * dx * dx {
+            if geometry.beta(nb, s).norm() >= frac * dx * dx {
                 reached[j] = true;
                 queue.push_back(j);
             }

@@ -4,22 +4,23 @@
 //! after one more acoustic step at the current closing speed, so the limit tightens before the
 //! overlap grows. Minima are order-independent, so the result does not depend on threads.
 
-use super::{Solver, World};
+use super::{SolverParams, World};
 use crate::contact::hertz;
+use crate::contact::ContactParams;
 use rayon::prelude::*;
 
-/// Stable step for the current state (s).
-pub fn stable_dt(solver: &Solver, world: &World) -> f64 {
+/// Stable step for the current state (s), `c_long` the target's longitudinal wave speed.
+pub fn stable_dt(params: &SolverParams, contact: &ContactParams, c_long: f64, world: &World) -> f64 {
     let p = &world.particles;
-    let c = solver.c_long();
-    let cfl = solver.params.cfl;
+    let c = c_long;
+    let cfl = params.cfl;
     let acoustic = (0..p.len())
         .into_par_iter()
         .map(|i| cfl * p.spacing[i] / (c + p.velocity[i].norm()))
         .reduce(|| f64::INFINITY, f64::min);
     let mut dt = acoustic;
     if let Some(sp) = world.sphere.as_ref() {
-        let cp = &solver.contact;
+        let cp = contact;
         let h_max = p.support_radius.iter().cloned().fold(0.0, f64::max);
         for i in 0..p.len() {
             let d = (p.position[i] - sp.position).norm();
@@ -38,7 +39,7 @@ pub fn stable_dt(solver: &Solver, world: &World) -> f64 {
                 hertz::effective_radius(sp.radius, rc),
                 delta,
             );
-            dt = dt.min(solver.params.contact_cfl * hertz::stable_dt(p.mass[i], k));
+            dt = dt.min(params.contact_cfl * hertz::stable_dt(p.mass[i], k));
         }
     }
     dt

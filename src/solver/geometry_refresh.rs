@@ -1,0 +1,167 @@
+//! Geometry refresh of a step: neighbour lists, then the interaction vectors Γ and volumes of
+//! the new positions — every sphere exactly, or amortised (a sphere is re-evaluated only where a
+//! neighbour moved by more than `geometry_tolerance · Δxᵢ` relative to it since its last
+//! evaluation, and volumes follow the exact rate `dVᵢ/dt = Σⱼ(Γᵢⱼ·uⱼ − Γⱼᵢ·uᵢ) + βᵇᵢ·uᵢ` of the
+//! current Γ, a discrete geometric conservation law; BENCHMARKS.md "Geometry amortisation").
+
+use crate::geometry::Geometry;
+use crate::math::Vec3;
+use crate::neighbours::NeighbourSearch;
+use crate::par::SyncSlice;
+use crate::particles::Particles;
+use rayon::prelude::*;
+
+/// State of the geometry amortisation (see [`super::SolverParams::geometry_tolerance`]).
+#[derive(Debug, Default)]
+pub(super) struct Amortisation {
+    /// Relative position xₖ − xⱼ per slot at sphere j's last evaluation.
+    pub(super) rel_ref: Vec<Vec3>,
+    pub(super) prev: crate::neighbours::NeighbourCsr,
+    /// [`crate::neighbours::NeighbourSearch::exact_generation`] of `prev`.
+    pub(super) prev_generation: u64,
+    pub(super) prev_gamma: Vec<Vec3>,
+    pub(super) prev_scalar: Vec<f64>,
+    pub(super) prev_rel: Vec<Vec3>,
+    pub(super) mask: Vec<bool>,
+    /// The spheres to re-evaluate this step (ascending), from `mask`.
+    pub(super) list: Vec<u32>,
+    pub(super) rate: Vec<f64>,
+    pub(super) valid: bool,
+    /// Sphere evaluations so far and particle-steps so far (the amortisation ratio).
+    pub(super) evaluated: u64,
+    pub(super) offered: u64,
+}
+
+/// Neighbours, Γ and volumes at the current positions; returns whether the neighbour candidates
+/// were rebuilt. `step_dt`: the step that moved the particles (`None`: evaluate everything
+/// exactly); `shift`: the ALE shift velocities the particles also moved with; `xdot` scratch;
+/// `neighbour_time` accumulates the neighbour search's wall time (s).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn refresh(
+    neighbours: &mut NeighbourSearch,
+    geometry: &mut Geometry,
+    am: &mut Amortisation,
+    weights: &mut Vec<f64>,
+    p: &mut Particles,
+    tol: f64,
+    step_dt: Option<f64>,
+    shift: Option<&[Vec3]>,
+    xdot: &mut Vec<Vec3>,
+    neighbour_time: &mut f64,
+) -> bool {
+    let n = p.len();
+    if weights.len() != n {
+        weights.resize(n, 1.0);
+        neighbours.invalidate();
+        am.valid = false;
+    }
+    let t_nb = std::time::Instant::now();
+    let kind = neighbours.update(&p.position, &p.support_radius);
+    *neighbour_time += t_nb.elapsed().as_secs_f64();
+    let nb = neighbours.exact();
+    am.offered += n as u64;
+    let amortised = tol > 0.0 && am.valid && step_dt.is_some();
+    if !amortised {
+        geometry.compute(&p.position, &p.support_radius, weights, nb, None);
+        geometry.volumes_into(&p.position, &p.support_radius, nb, &mut p.volume);
+        am.evaluated += n as u64;
+        if tol > 0.0 {
+            am.rel_ref.resize(nb.index.len(), Vec3::zeros());
+            for j in 0..n {
+                for s in nb.range(j) {
+                    am.rel_ref[s] = p.position[nb.index[s] as usize] - p.position[j];
+                }
+            }
+            am.prev.clone_from(nb);
+            am.prev_generation = neighbours.exact_generation();
+            am.valid = true;
+        }
+        return kind == crate::neighbours::RebuildKind::Rebuilt;
+    }
+    let x = &p.position;
+    am.mask.resize(n, false);
+    let generation = neighbours.exact_generation();
+    let same = am.prev_generation == generation || (am.prev.ptr == nb.ptr && am.prev.index == nb.index);
+    if !same {
+        // Carry the values of rows whose neighbour set is unchanged into the new slots.
+        std::mem::swap(&mut am.prev_gamma, &mut geometry.gamma_on);
+        std::mem::swap(&mut am.prev_scalar, &mut geometry.scalar_on);
+        std::mem::swap(&mut am.prev_rel, &mut am.rel_ref);
+        geometry.gamma_on.resize(nb.index.len(), Vec3::zeros());
+        geometry.scalar_on.resize(nb.index.len(), 0.0);
+        am.rel_ref.resize(nb.index.len(), Vec3::zeros());
+        {
+            let g = SyncSlice::new(&mut geometry.gamma_on);
+            let sc = SyncSlice::new(&mut geometry.scalar_on);
+            let rr = SyncSlice::new(&mut am.rel_ref);
+            let (prev, pg, ps, pr) = (&am.prev, &am.prev_gamma, &am.prev_scalar, &am.prev_rel);
+            am.mask.par_iter_mut().enumerate().with_min_len(64).for_each(|(j, m)| {
+                let new = nb.range(j);
+                let old = prev.range(j);
+                *m = nb.index[new.clone()] != prev.index[old.clone()];
+                if !*m {
+                    // SAFETY: row j owns its slots `new` in the three arrays.
+                    let (gs, ss, rs) = unsafe {
+                        (
+                            g.slice_mut(new.start, new.end),
+                            sc.slice_mut(new.start, new.end),
+                            rr.slice_mut(new.start, new.end),
+                        )
+                    };
+                    gs.copy_from_slice(&pg[old.clone()]);
+                    ss.copy_from_slice(&ps[old.clone()]);
+                    rs.copy_from_slice(&pr[old]);
+                }
+            });
+        }
+        am.prev.clone_from(nb);
+    } else {
+        am.mask.iter_mut().for_each(|m| *m = false);
+    }
+    am.prev_generation = generation;
+    {
+        let rel = &am.rel_ref;
+        let spacing = &p.spacing;
+        am.mask.par_iter_mut().enumerate().for_each(|(j, m)| {
+            if *m {
+                return;
+            }
+            let lim = tol * spacing[j];
+            *m = nb.range(j).any(|s| (x[nb.index[s] as usize] - x[j] - rel[s]).norm() > lim);
+        });
+    }
+    if am.list.capacity() < n {
+        am.list.reserve(n - am.list.len());
+    }
+    am.list.clear();
+    am.list.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
+    geometry.compute(x, &p.support_radius, weights, nb, Some(&am.list));
+    if !same {
+        // The carried rows moved to new slots: their mirror copies must follow.
+        geometry.sync_gamma_in(nb, None);
+    }
+    am.evaluated += am.list.len() as u64;
+    {
+        let rr = SyncSlice::new(&mut am.rel_ref);
+        am.list.par_iter().for_each(|&j| {
+            let (j, r) = (j as usize, nb.range(j as usize));
+            // SAFETY: row j owns its slots.
+            let rs = unsafe { rr.slice_mut(r.start, r.end) };
+            for (k, s) in r.enumerate() {
+                rs[k] = x[nb.index[s] as usize] - x[j];
+            }
+        });
+    }
+    // Volumes follow the exact rate of the current interaction vectors.
+    let dt = step_dt.unwrap_or(0.0);
+    if let Some(du) = shift {
+        xdot.resize(n, Vec3::zeros());
+        let u = &p.velocity;
+        xdot.par_iter_mut().enumerate().for_each(|(i, xd)| *xd = u[i] + du[i]);
+        geometry.volume_rate_into(xdot, nb, &mut am.rate);
+    } else {
+        geometry.volume_rate_into(&p.velocity, nb, &mut am.rate);
+    }
+    p.volume.par_iter_mut().zip(am.rate.par_iter()).for_each(|(v, r)| *v += dt * r);
+    kind == crate::neighbours::RebuildKind::Rebuilt
+}

@@ -1,0 +1,66 @@
+//! Numerical parameters of the solver and their defaults (the case's `[numerics]` resolves into them).
+
+use super::ale::AleParams;
+use crate::math::Vec3;
+
+/// Numerical parameters of the solver, with documented defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverParams {
+    /// Acoustic CFL number C in `Δt = C min Δxᵢ/(c_L + |uᵢ|)`. Default 0.3.
+    pub cfl: f64,
+    /// Safety factor on the contact limit `2√(mᵢ/kᵢ)`. Default 0.6 (the case default).
+    pub contact_cfl: f64,
+    /// Verlet skin as a fraction of the finest spacing. Default 0.3.
+    pub skin_fraction: f64,
+    /// Limited linear reconstruction of the velocity jump in the Riemann term. Default true.
+    pub reconstruct: bool,
+    /// Clip κ of the curvature correction of the central traction (the mean of the limited
+    /// linear reconstructions of the stresses at the pair midpoints, [`super::fluxes`]):
+    /// `|cᵢⱼ| ≤ κ|qⱼ − qᵢ|`; 0 = central traction only. Default 1.
+    pub curvature_clip: f64,
+    /// Smallest det Mᵢ for which the gradient correction is applied. Default 0.05.
+    pub min_moment_det: f64,
+    /// Gravity g (m/s²). Default (0, 0, −9.81).
+    pub gravity: Vec3,
+    /// Peak rate of the absorbing outer layers, `f = −c(x) m u` (1/s). Default 0 (set by the run).
+    pub boundary_damping: f64,
+    /// Mass-proportional damping everywhere (1/s), used in the relaxation phase. Default 0.
+    pub global_damping: f64,
+    /// Geometry amortisation: a sphere's interaction vectors are re-evaluated only when some
+    /// neighbour has moved relative to it by more than `geometry_tolerance · Δxᵢ` since its last
+    /// evaluation; volumes then follow the exact `dVᵢ/dt` of the current Γ (a discrete GCL).
+    /// 0 = exact geometry every step (the reference). Default 0.
+    pub geometry_tolerance: f64,
+    /// Component mask on the particle velocities (1 = free, 0 = held at zero): (0,1,1)-type
+    /// masks give plane or uniaxial-strain kinematics for verification. Default (1, 1, 1).
+    pub velocity_constraint: Vec3,
+    /// ALE particle shifting where the neighbourhood has distorted since the solver was built
+    /// ([`super::ale`]). Default off (`shift = 0`; threshold 0.02 Δx).
+    pub ale: AleParams,
+    /// Two particles are connected (for the detection of detached fragments, [`super::removal`]) when
+    /// their interface area |βᵢⱼ| is at least this fraction of the face area min(Δxᵢ, Δxⱼ)².
+    /// Default 0.07: on a cubic lattice at κ = 1.05 the face, edge and corner pairs have
+    /// |βᵢⱼ| ≥ 0.087 Δx² and the (2,0,0) pairs, whose supports overlap by a 0.1Δx sliver,
+    /// 0.030–0.057 Δx², so a particle held only by such slivers is detached.
+    pub connection_area_fraction: f64,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams {
+            cfl: 0.3,
+            contact_cfl: 0.6,
+            skin_fraction: 0.3,
+            reconstruct: true,
+            curvature_clip: 1.0,
+            min_moment_det: 0.05,
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            boundary_damping: 0.0,
+            global_damping: 0.0,
+            geometry_tolerance: 0.0,
+            velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
+            ale: AleParams { shift: 0.0, distortion: 0.02 },
+            connection_area_fraction: 0.07,
+        }
+    }
+}
