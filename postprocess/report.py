@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
-"""The figures a user of an erosion code looks at first, for one run, into RUN_DIR/report/.
+"""The figures a user of an erosion code looks at first, for one run or a sweep, into DIR/report/.
 
     python report.py RUN_DIR [--out DIR]
+    python report.py SWEEP_DIR [--out DIR] [--cases]
+
+A folder with a sweep.csv is a sweep (the sweep report below); otherwise a run folder.
 
 Writes (DIR defaults to RUN_DIR/report):
   erosion.png    cumulative eroded mass against erodent mass with the detected steady part and
@@ -18,6 +21,15 @@ Writes (DIR defaults to RUN_DIR/report):
   index.md       the four figures and the run's numbers, linked
 
 Reads fields.vtkhdf with h5py (no VTK needed): the last step's points and point arrays.
+
+Sweep report (DIR defaults to SWEEP_DIR/report):
+  rates.png      erosion rate ± its 95 % interval against the sweep's numeric axis with the most
+                 values (angle, velocity, μ, ...), one curve per combination of the other axes;
+                 not-steady cases drawn hollow; rates.csv the plotted numbers
+  erosion.png    cumulative eroded against erodent mass of every case that ran, one line each
+  index.md       the two figures and a table of every case: status, rate, steady onset,
+                 impacts, removed mass, crater depth, wall time (and, with --cases, a link to
+                 each completed case's own report, written into CASE/report/)
 """
 
 from __future__ import annotations
@@ -187,13 +199,121 @@ def index_page(run_dir: Path, s: dict, out_dir: Path, figs: list[tuple[str, str]
     (out_dir / "index.md").write_text("\n".join(lines))
 
 
+def sweep_x_axis(table) -> str | None:
+    """The numeric axis with the most distinct values (the x of the rate figure), if any."""
+    import sweep_plots as sp
+
+    def numeric(v: str) -> bool:
+        try:
+            return math.isfinite(sp.num(v))
+        except ValueError:
+            return False
+
+    best, n_best = None, 1
+    for k in table.keys:
+        vals = {r[k] for r in table.all_rows}
+        if vals and all(numeric(v) for v in vals) and len(vals) > n_best:
+            best, n_best = k, len(vals)
+    return best
+
+
+def sweep_report(sweep_dir: Path, out_dir: Path, cases: bool) -> int:
+    """Rate figure, overlaid erosion curves and the case table of a sweep (module docs)."""
+    import sweep_plots as sp
+
+    table = sp.SweepTable(sweep_dir / "sweep.csv")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    x_key = sweep_x_axis(table)
+    figs = []
+    if x_key is not None and table.rows:
+        others = [k for k in table.keys if k != x_key]
+        groups = sp.group_series(table.rows, x_key, others)
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        plotted = []
+        for label, rows in groups.items():
+            x, y, ci = sp.series_arrays(rows, x_key, "erosion_rate_mg_per_g", "erosion_rate_ci95_mg_per_g")
+            steady = np.array([r["steady"] == "true" for r in rows])
+            line = ax.errorbar(x, y, yerr=ci, marker="o", capsize=3, label=label, linestyle="-")
+            c = line[0].get_color()
+            if (~steady).any():
+                ax.plot(x[~steady], y[~steady], "o", mfc="white", mec=c, zorder=3)
+            plotted += [(label, xv, yv, cv, s) for xv, yv, cv, s in zip(x, y, ci, steady)]
+        ax.set_xlabel(sp.value_label(x_key, "").split(" =")[0] if x_key not in (sp.ANGLE, sp.VELOCITY, sp.FRICTION)
+                      else {sp.ANGLE: "impact angle α (°)", sp.VELOCITY: "impact velocity (m/s)",
+                            sp.FRICTION: "friction coefficient μ"}[x_key])
+        ax.set_ylabel("erosion rate (mg/g)")
+        ax.set_title(f"{sweep_dir.name}: erosion rate (hollow: not steady)", fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out_dir / "rates.png")
+        plt.close(fig)
+        sp.write_csv(out_dir / "rates.csv", ["series", x_key, "erosion_rate_mg_per_g", "ci95_mg_per_g", "steady"],
+                     plotted)
+        figs.append(("Erosion rate", "rates.png"))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    rows_md = []
+    for r in table.all_rows:
+        d = sweep_dir / r["case"]
+        s = read_summary(d) if (d / "summary.json").is_file() else {}
+        if (d / "impacts.csv").is_file():
+            imp = read_impacts(d)
+            if len(imp.get("cumulative_erodent_mass_kg", [])):
+                ax.plot(imp["cumulative_erodent_mass_kg"] * 1e6, imp["cumulative_eroded_mass_kg"] * 1e9, lw=1,
+                        label=r["case"] if len(table.all_rows) <= 12 else None)
+        link = ""
+        if cases and r["status"] == "completed" and s:
+            main([str(d)])
+            link = f"[report]({Path('..') / r['case'] / 'report' / 'index.md'})"
+        rate = (f"{sp.num(r['erosion_rate_mg_per_g']):.3g} ± {sp.num(r['erosion_rate_ci95_mg_per_g']):.2g}"
+                if r["erosion_rate_mg_per_g"] else "–")
+        onset = r["steady_from_impact"]
+
+        def g(key: str, scale: float = 1.0, fmt: str = ".3e") -> str:
+            v = s.get(key)
+            return "–" if v is None or not math.isfinite(float(v)) else format(float(v) * scale, fmt)
+
+        rows_md.append(
+            f"| {r['case']} | {r['status']} | {rate} | {r['steady'] or '–'} | "
+            f"{int(sp.num(onset)) + 1 if onset else '–'} | {s.get('n_impacts', '–')} | "
+            f"{g('eroded_mass_kg')} | {g('crater_depth_m', 1e6, '.2f')} | {g('wall_time_s', 1 / 3600, '.2f')} | {link} |"
+        )
+    ax.set_xlabel("erodent mass (µg)")
+    ax.set_ylabel("eroded mass (ng)")
+    ax.set_title(f"{sweep_dir.name}: cumulative erosion of every case", fontsize=10)
+    ax.grid(alpha=0.3)
+    if len(table.all_rows) <= 12:
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out_dir / "erosion.png")
+    plt.close(fig)
+    figs.append(("Cumulative erosion", "erosion.png"))
+    n_done = sum(r["status"] == "completed" for r in table.all_rows)
+    lines = [f"# Sweep report: {sweep_dir}", "",
+             f"{len(table.all_rows)} cases, {n_done} completed; axes: {', '.join(table.keys)}.", ""]
+    for title, name in figs:
+        lines += [f"## {title}", "", f"![{title}]({name})", ""]
+    lines += ["## Cases", "",
+              "| case | status | rate (mg/g, 95 %) | steady | steady from impact | impacts | eroded (kg) | crater depth (µm) | wall (h) | |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"] + rows_md + [""]
+    (out_dir / "index.md").write_text("\n".join(lines))
+    print(f"report: {len(figs)} figures and index.md in {out_dir}", file=sys.stderr)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("run_dir")
-    ap.add_argument("--out", help="output folder (default RUN_DIR/report)")
+    ap.add_argument("run_dir", help="a run folder, or a sweep folder (with sweep.csv)")
+    ap.add_argument("--out", help="output folder (default DIR/report)")
+    ap.add_argument("--cases", action="store_true", help="sweep: also write each completed case's report")
     a = ap.parse_args(argv)
     run_dir = Path(a.run_dir)
     out_dir = Path(a.out) if a.out else run_dir / "report"
+    if (run_dir / "sweep.csv").is_file():
+        return sweep_report(run_dir, out_dir, a.cases)
+    if not (run_dir / "summary.json").is_file():
+        print(f"{run_dir}: neither a run folder (summary.json) nor a sweep folder (sweep.csv)", file=sys.stderr)
+        return 2
     out_dir.mkdir(parents=True, exist_ok=True)
     s = read_summary(run_dir)
     imp = read_impacts(run_dir)

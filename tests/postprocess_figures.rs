@@ -284,3 +284,48 @@ fn velocity_fit_recovers_known_exponents_within_its_interval() {
         assert!((fit - n).abs() < 0.2, "{label}: fitted {fit}, true {n}");
     }
 }
+
+/// `postprocess/report.py SWEEP_DIR` on a synthetic sweep (3 models × 5 angles, one case
+/// failed, one not steady): the rate figure plots the completed cases against the numeric
+/// axis (angle) with the rates given, the erosion figure and `index.md` exist, and the index
+/// lists every case with its status.
+#[test]
+fn the_sweep_report_plots_the_rates_against_the_numeric_axis_and_lists_every_case() {
+    let Some(py) = python() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = scratch("sweep-report");
+    let mut rows = Vec::new();
+    let models = ["linear-hardening", "cowper-symonds", "johnson-cook"];
+    for (m, model) in models.iter().enumerate() {
+        for a in [15, 30, 45, 60, 90] {
+            rows.push(Row::completed(vec![(*model).into(), a.to_string()], 1.0 + m as f64 + 0.01 * f64::from(a), 0.0));
+        }
+    }
+    rows[14] = pending(vec!["johnson-cook".into(), "90".into()]);
+    let keys = ["target.model", "erodent.angle_deg"];
+    let mut text = sweep_csv(&keys, &rows);
+    // One case not steady: its rate is still plotted (hollow), its `steady` column false.
+    text = text.replacen(",true,", ",false,", 1);
+    std::fs::write(dir.join("sweep.csv"), &text).unwrap();
+    let out = Command::new(py).arg(root.join("postprocess/report.py")).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rep = dir.join("report");
+    for png in ["rates.png", "erosion.png"] {
+        let len = std::fs::metadata(rep.join(png)).map(|m| m.len()).unwrap_or(0);
+        assert!(len > 10_000, "{png}: {len} bytes");
+    }
+    let (h, r) = parse_csv(&std::fs::read_to_string(rep.join("rates.csv")).unwrap());
+    assert_eq!(r.len(), 14, "the completed cases only: {r:?}");
+    let (x, y, st) = (col(&h, "erodent.angle_deg"), col(&h, "erosion_rate_mg_per_g"), col(&h, "steady"));
+    for (m, model) in ["L-H", "C-S", "J-C"].iter().enumerate() {
+        for row in r.iter().filter(|row| row[0].contains(model)) {
+            let want = 1.0 + m as f64 + 0.01 * num(&row[x]);
+            assert!((num(&row[y]) - want).abs() < 1e-12, "{model}: {row:?}");
+        }
+    }
+    assert_eq!(r.iter().filter(|row| row[st] == "False").count(), 1, "one case not steady: {r:?}");
+    let index = std::fs::read_to_string(rep.join("index.md")).unwrap();
+    assert!(index.contains("15 cases, 14 completed"), "{index}");
+    assert!(index.contains("| target.model=johnson-cook,erodent.angle_deg=90 | failed |"), "{index}");
+    assert!(index.contains("](rates.png)") && index.contains("](erosion.png)"), "{index}");
+}
