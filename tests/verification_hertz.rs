@@ -5,14 +5,11 @@
 //! δ_max = (15 m v²/(16 E* √R))^{2/5} = 9.66 µm, a = √(R δ_max) = 98 µm,
 //! t_c = 2.87 (m²/(R E*² v))^{1/5} = 2.84 µs, F_max = (4/3) E* √R δ_max^{3/2} = 168 N.
 //! The finest spacing is a/4 (8 particles across the contact diameter), three levels, ≈ 8k
-//! particles, ≈ 2.6k steps: about 40 s on 2 cores in the test profile.
+//! particles, ≈ 2.6k steps: about 40 s on 2 cores in the test profile. The impact runs through
+//! the real impact loop (`Simulation::run_with`, a contact probe as its observer).
 mod common;
 use common::*;
-use fvpm::contact::RigidSphere;
 use fvpm::material::ModelName;
-use fvpm::math::Vec3;
-use fvpm::particles::lattice::TargetSpec;
-use fvpm::solver::SolverParams;
 
 #[test]
 #[cfg_attr(
@@ -29,50 +26,31 @@ fn rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz() {
     let tc = 2.87 * (m * m / (rs * e_star * e_star * v0)).powf(0.2);
     let fmax = 4.0 / 3.0 * e_star * rs.sqrt() * dmax.powf(1.5);
     let dx = a / 4.0;
-    let spec = TargetSpec {
-        finest_spacing: dx,
-        levels: 3,
-        kappa: 1.05,
-        fine_width: 3.0 * a,
-        fine_depth: 1.5 * a,
-        buffer_layers: 6,
-        fixed_layers: 1,
-        damping_layers: 2,
-    };
-    let p = spec.build();
-    let n = p.len();
-    let c = contact_for(&mat, 100.0, 0.0);
-    let params = SolverParams {
-        gravity: Vec3::zeros(),
-        geometry_tolerance: 0.002,
-        boundary_damping: mat.longitudinal_wave_speed() / (2.0 * 4.0 * dx),
-        ..Default::default()
-    };
-    let (mut w, mut s) = setup(p, mat, params, c);
-    let top =
-        w.particles.position.iter().zip(&w.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
-    let mut sphere = RigidSphere::new(Vec3::new(0.0, 0.0, top + rs + 0.02 * dmax), 2.0 * rs, rho_s);
-    sphere.velocity = Vec3::new(0.0, 0.0, -v0);
-    w.sphere = Some(sphere);
-    let (mut t_on, mut t_off, mut fpeak) = (None, 0.0, 0.0f64);
-    let mut steps = 0;
-    loop {
-        let dt = s.stable_dt(&w);
-        let info = s.step(&mut w, dt).expect("step");
-        steps += 1;
-        if info.contacts > 0 {
-            t_on.get_or_insert(w.time - dt);
-            t_off = w.time;
-            fpeak = fpeak.max(info.contact_force.z);
-        }
-        let sp = w.sphere.as_ref().expect("sphere");
-        if (t_on.is_some() && info.contacts == 0 && sp.velocity.z > 0.0) || steps > 20_000 {
-            break;
-        }
-    }
+    // The study's block shape around a shallow elastic indent: the finest box holds 3a, so it is
+    // narrower than the crater allowance the case check asks of erosion runs (half a sphere
+    // diameter), which is set after parsing.
+    let text = format!(
+        "[target]\nmodel = \"linear-hardening\"\nfinest_spacing = {dx:e}\nlevels = 3\nfine_width = 1.0e-3\n\
+         fine_depth = {fd:e}\nbuffer_layers = 6\n\
+         [erodent]\ndiameter = {d:e}\ndensity = {rho_s:e}\nvelocity = {v0:e}\nangle_deg = 90.0\nfriction = 0.0\n\
+         impacts = 1\nspot_diameter = 0.0\nstart_gap = {gap:e}\n\
+         [numerics]\npenalty_factor = 100.0\nmax_impact_time = 2.0e-5\nrelaxation_time = 0.0\n\
+         [material.linear-hardening]\na = 1.0e13\n",
+        fd = 1.5 * a,
+        d = 2.0 * rs,
+        gap = 0.02 * dmax,
+    );
+    let mut case = fvpm::case::parse_case_str(&text, "hertz.toml").expect("case");
+    case.target.fine_width = 3.0 * a;
+    let mut probe = ContactProbe::default();
+    let (recs, n) = run_impacts(case, "hertz", &mut probe);
+    let rec = &recs[0];
+    let (t_on, t_off, fpeak, steps) = (probe.t_on, probe.t_off, probe.f_peak, probe.steps);
+    // The loop's own record of the impact agrees with the per-step history.
+    assert!((rec.contact_time_s - (t_off - t_on.expect("contact"))).abs() <= 2.0 * rec.contact_time_s / steps as f64);
+    assert!((rec.max_normal_force_n - fpeak).abs() <= 1e-3 * fpeak, "{} vs {fpeak}", rec.max_normal_force_n);
     let t_c = t_off - t_on.expect("contact happened");
-    let vout = w.sphere.as_ref().expect("sphere").velocity.z;
-    let e = vout / v0;
+    let e = rec.restitution;
     let rel_t = (t_c - tc) / tc;
     let rel_f = (fpeak - fmax) / fmax;
     eprintln!("hertz: {n} particles, {steps} steps; t_c {t_c:.4e} vs {tc:.4e} ({rel_t:+.3}); F_max {fpeak:.2} vs {fmax:.2} N ({rel_f:+.3}); e = {e:.3}");

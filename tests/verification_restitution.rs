@@ -2,55 +2,29 @@
 //! and 60 m/s: the coefficient of restitution falls with velocity and lies between Thornton's
 //! (1997) elastic–perfectly-plastic estimate and Johnson's fully plastic estimate
 //! (values.txt: Thornton 0.448/0.341/0.287, Johnson 0.863/0.656/0.552).
-//! Finest spacing 2.5 µm (≥ 5 particles across the contact radius at 10 m/s), three levels.
+//! Finest spacing 2.5 µm (≥ 5 particles across the contact radius at 10 m/s), three levels; each
+//! impact runs through the real impact loop (`Simulation::run_with`).
 mod common;
 use common::*;
-use fvpm::contact::RigidSphere;
-use fvpm::material::ModelName;
-use fvpm::math::Vec3;
-use fvpm::particles::lattice::TargetSpec;
-use fvpm::solver::SolverParams;
 
 fn restitution(v0: f64) -> (f64, usize, usize) {
-    let mat = ti64(ModelName::JohnsonCook, "");
-    let dx = 2.5e-6;
-    let spec = TargetSpec {
-        finest_spacing: dx,
-        levels: 3,
-        kappa: 1.05,
-        fine_width: 40.0e-6,
-        fine_depth: 15.0e-6,
-        buffer_layers: 4,
-        fixed_layers: 1,
-        damping_layers: 2,
-    };
-    let c = contact_for(&mat, 100.0, 0.0);
-    let params = SolverParams {
-        gravity: Vec3::zeros(),
-        geometry_tolerance: 0.002,
-        boundary_damping: mat.longitudinal_wave_speed() / (2.0 * 4.0 * dx),
-        ..Default::default()
-    };
-    let (mut w, mut s) = setup(spec.build(), mat, params, c);
-    let n = w.particles.len();
-    let top =
-        w.particles.position.iter().zip(&w.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
-    let r = 50.0e-6;
-    let mut sphere = RigidSphere::new(Vec3::new(0.0, 0.0, top + r + 0.1e-6), 2.0 * r, 3100.0);
-    sphere.velocity = Vec3::new(0.0, 0.0, -v0);
-    w.sphere = Some(sphere);
-    let (mut touched, mut free, mut steps) = (false, 0, 0);
-    while steps < 50_000 {
-        let dt = s.stable_dt(&w);
-        let info = s.step(&mut w, dt).expect("step");
-        steps += 1;
-        touched |= info.contacts > 0;
-        free = if touched && info.contacts == 0 { free + 1 } else { 0 };
-        if free > 20 {
-            break;
-        }
-    }
-    (w.sphere.as_ref().expect("sphere").velocity.z / v0, n, steps)
+    // Through the real impact loop: the sphere starts 0.1 µm (the case default start gap)
+    // above the flat surface, the impact ends when it has left on a clear path. The finest box
+    // (40 µm) is narrower than the crater allowance of erosion runs (half a diameter), which is
+    // set after parsing: one shallow indent needs no more.
+    let text = format!(
+        "[target]\nmodel = \"johnson-cook\"\nfinest_spacing = 2.5e-6\nlevels = 3\nfine_width = 5.0e-5\n\
+         fine_depth = 15.0e-6\nbuffer_layers = 4\n\
+         [erodent]\ndiameter = 1.0e-4\ndensity = 3100.0\nvelocity = {v0:e}\nangle_deg = 90.0\nfriction = 0.0\n\
+         impacts = 1\nspot_diameter = 0.0\n\
+         [numerics]\npenalty_factor = 100.0\nrelaxation_time = 0.0\n"
+    );
+    let mut case = fvpm::case::parse_case_str(&text, "restitution.toml").expect("case");
+    case.target.fine_width = 40.0e-6;
+    let mut probe = ContactProbe::default();
+    let (recs, n) = run_impacts(case, &format!("restitution-{v0}"), &mut probe);
+    assert!(!recs[0].timed_out, "the sphere did not leave within numerics.max_impact_time");
+    (recs[0].v_out_m_per_s[2] / v0, n, probe.steps)
 }
 
 #[test]

@@ -11,7 +11,6 @@ pub mod check;
 mod correlations;
 #[cfg(feature = "mpi")]
 mod mpi;
-pub mod progress;
 pub mod run;
 mod sweep;
 

@@ -26,7 +26,17 @@ pub fn run_command(args: &super::RunArgs, verbosity: i8) -> Result<(), FvpmError
             setup.resume,
             verbosity,
         )?;
-        match sim.run()? {
+        // SIGINT/SIGTERM stop the loop at the next step boundary with a checkpoint, for as
+        // long as this command runs.
+        let handlers: Vec<_> = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM]
+            .into_iter()
+            .filter_map(|s| signal_hook::flag::register(s, std::sync::Arc::clone(&sim.stop)).ok())
+            .collect();
+        let outcome = sim.run();
+        for id in handlers {
+            signal_hook::low_level::unregister(id);
+        }
+        match outcome? {
             RunOutcome::Completed => {
                 if verbosity >= 0 {
                     if let Ok(summary) = read_summary(&sim.out.dir) {

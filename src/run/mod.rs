@@ -8,13 +8,21 @@
 //! target's kinetic energy has stayed below `numerics.relaxation_energy_fraction` of the
 //! erodent's incoming energy for [`impacts::quiet_window`], at the latest after
 //! `numerics.relaxation_time`. After every impact `summary.json` and `impacts.csv` are
-//! rewritten and `checkpoint.h5` is written atomically; a SIGINT/SIGTERM stops at the next
-//! step boundary with a checkpoint, so `--resume` continues bitwise where the run stopped.
+//! rewritten and `checkpoint.h5` is written atomically; a stop request (the caller's flag
+//! [`Simulation::stop`], which `cli` connects to SIGINT/SIGTERM) stops at the next step boundary
+//! with a checkpoint, so `--resume` continues bitwise where the run stopped.
+//!
+//! The loop ([`Simulation::run_with`]) computes only: what it reports goes through a
+//! [`RunObserver`] ([`observer`]): [`RunFiles`] writes the run folder, [`progress::Progress`]
+//! the progress lines, and a test can pass `&mut ()` or a probe of its own. The relaxation's
+//! damping is the state of the impact ([`Phase::damping`]), passed to each step.
 
 pub mod calibrate;
 pub mod crater;
 pub mod impacts;
 pub mod nelder_mead;
+pub mod observer;
+pub mod progress;
 pub mod setup;
 pub mod steady;
 pub mod sweep_runner;
@@ -24,10 +32,9 @@ use crate::contact::impact::ImpactRecorder;
 use crate::contact::RigidSphere;
 use crate::error::FvpmError;
 use crate::io::summary::{ImpactRecord, RunStatus, Summary};
-use crate::io::vtkhdf::VtkHdfWriter;
-use crate::io::{checkpoint, summary};
 use crate::math::Vec3;
 use crate::solver::{Solver, World};
+pub use observer::{RunFiles, RunObserver};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -49,6 +56,16 @@ pub enum Phase {
         #[serde(default)]
         quiet_since: Option<f64>,
     },
+}
+
+impl Phase {
+    /// Mass-proportional damping rate of the phase (1/s): `relax` while relaxing, else 0.
+    pub fn damping(&self, relax: f64) -> f64 {
+        match self {
+            Phase::Impact => 0.0,
+            Phase::Relax { .. } => relax,
+        }
+    }
 }
 
 /// Progress of the current impact (part of the checkpoint).
@@ -138,17 +155,47 @@ pub struct Simulation {
     pub relax_damping: f64,
     /// Threads in use.
     pub threads: usize,
-    /// Set by SIGINT/SIGTERM.
+    /// The loop stops at the next step boundary once this is set: the caller's flag, which
+    /// `cli` connects to SIGINT/SIGTERM for the duration of the command.
     pub stop: Arc<AtomicBool>,
     /// Progress verbosity (−1 quiet).
     pub verbosity: i8,
     /// Stop after this many steps in this session (tests of interruption), if set.
     pub max_steps: Option<u64>,
-    /// The failure being returned was already written to `summary.json`.
+    /// The failure being returned was already reported to the observers.
     pub failure_reported: bool,
+    /// This session's wall clock and work (for the summary's timings and the progress line).
+    pub session: Session,
     /// Top-surface height map of the initial lattice (the crater reference, [`crater`]); rebuilt
     /// from the case on `--resume`, so it is not checkpointed.
     pub initial_surface: crater::HeightMap,
+}
+
+/// Wall clock and work of this session of a run (a `--resume` starts a new one).
+#[derive(Clone, Copy, Debug)]
+pub struct Session {
+    /// When the session started.
+    pub start: Instant,
+    /// Steps taken in this session.
+    pub steps: u64,
+    /// Particle-steps taken in this session.
+    pub particle_steps: f64,
+}
+
+impl Session {
+    /// A session starting now.
+    pub fn started() -> Self {
+        Session { start: Instant::now(), steps: 0, particle_steps: 0.0 }
+    }
+}
+
+/// Why the loop stopped without failing ([`RunObserver::on_stop`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// A stop request (signal) or the step limit; the run continues with `--resume`.
+    Interrupted,
+    /// Every impact done, or the steady early stop.
+    Completed,
 }
 
 /// How a call to [`Simulation::run`] ended.
@@ -161,42 +208,42 @@ pub enum RunOutcome {
 }
 
 impl Simulation {
-    /// Runs (or continues) the impact loop.
+    /// Runs (or continues) the impact loop, writing the run folder's files ([`RunFiles`]) and
+    /// progress on stderr ([`progress::Progress`], by `verbosity`).
     ///
     /// Every way out leaves a `summary.json`: an error that the loop did not already report
     /// (an output file that cannot be written, say) is written as a `failed` summary with its
     /// reason before it is returned.
     pub fn run(&mut self) -> Result<RunOutcome, FvpmError> {
-        let start = Instant::now();
-        let mut particle_steps = 0f64;
+        let progress = progress::Progress::new(self.verbosity, self.case.erodent.impacts as usize);
+        self.run_with(&mut (RunFiles::default(), progress))
+    }
+
+    /// The impact loop with the given observers only (`&mut ()`: no files, no progress): the
+    /// loop computes; everything it reports goes through `obs` ([`observer`]).
+    pub fn run_with(&mut self, obs: &mut dyn RunObserver) -> Result<RunOutcome, FvpmError> {
+        self.session = Session::started();
         self.failure_reported = false;
-        let result = self.run_impacts(start, &mut particle_steps);
+        let result = self.impact_loop(obs);
         if let Err(e) = &result {
             if !self.failure_reported {
                 // Best effort: the error being returned is the one to report.
-                let _ = self.write_summary(RunStatus::Failed, Some(e.to_string()), start, particle_steps);
+                let _ = obs.on_failure(self, &e.to_string(), false);
             }
         }
         result
     }
 
-    fn run_impacts(&mut self, start: Instant, particle_steps: &mut f64) -> Result<RunOutcome, FvpmError> {
-        let mut fields = if self.out.fields().exists() && self.state.world.steps > 0 {
-            let mut w = VtkHdfWriter::open_append(&self.out.fields())?;
-            w.truncate_after_time(self.state.world.time)?;
-            w
-        } else {
-            let mut w = VtkHdfWriter::create(&self.out.fields())?;
-            w.write_step(self.state.world.time, &self.state.world.particles)?;
-            w
-        };
-        if !self.out.checkpoint().exists() {
-            // A stop before the first impact ends resumes from here.
-            self.write_checkpoint(start)?;
-        }
+    /// Reports a failure of the step itself (the state is the failed one) and returns it.
+    fn fail(&mut self, obs: &mut dyn RunObserver, reason: String) -> Result<RunOutcome, FvpmError> {
+        self.failure_reported = true;
+        obs.on_failure(self, &reason, true)?;
+        Err(FvpmError::Run(reason))
+    }
+
+    fn impact_loop(&mut self, obs: &mut dyn RunObserver) -> Result<RunOutcome, FvpmError> {
+        obs.on_start(self)?;
         let n_impacts = self.case.erodent.impacts as usize;
-        let mut progress = crate::cli::progress::Progress::new(self.verbosity, n_impacts);
-        let mut session_steps = 0u64;
         loop {
             if self.state.current.is_none() {
                 let next = self.state.impacts.len();
@@ -205,72 +252,39 @@ impl Simulation {
                 }
                 self.begin_impact(next);
             }
-            if self.stop.load(Ordering::Relaxed) || self.max_steps.is_some_and(|m| session_steps >= m) {
-                // With exact geometry every step the state inside an impact is complete and is
-                // checkpointed. With the amortised geometry the solver also holds Γ of earlier
-                // configurations, which `--resume` cannot restore bit for bit, so the checkpoint
-                // of the last impact boundary is kept and the partial impact is redone: resume
-                // stays bitwise identical to an uninterrupted run either way.
-                if self.solver.params.geometry_tolerance == 0.0 || self.state.current.is_none() {
-                    self.write_checkpoint(start)?;
-                }
-                self.write_summary(RunStatus::Running, None, start, *particle_steps)?;
+            if self.stop.load(Ordering::Relaxed) || self.max_steps.is_some_and(|m| self.session.steps >= m) {
+                obs.on_stop(self, StopReason::Interrupted)?;
                 return Ok(RunOutcome::Interrupted);
             }
             let n = self.state.world.particles.len() as f64;
-            let info = match self.solver.advance(&mut self.state.world) {
+            let damping = self.state.current.as_ref().map_or(0.0, |c| c.phase.damping(self.relax_damping));
+            let info = match self.solver.advance_damped(&mut self.state.world, damping) {
                 Ok(i) => i,
-                Err(e) => {
-                    let reason = e.to_string();
-                    let _ = self.write_checkpoint(start);
-                    self.failure_reported = true;
-                    self.write_summary(RunStatus::Failed, Some(reason.clone()), start, *particle_steps)?;
-                    return Err(FvpmError::Run(reason));
-                }
+                Err(e) => return self.fail(obs, e.to_string()),
             };
             if let Some(reason) = self.energy_gain() {
-                let _ = self.write_checkpoint(start);
-                self.failure_reported = true;
-                self.write_summary(RunStatus::Failed, Some(reason.clone()), start, *particle_steps)?;
-                return Err(FvpmError::Run(reason));
+                return self.fail(obs, reason);
             }
-            session_steps += 1;
-            *particle_steps += n;
+            self.session.steps += 1;
+            self.session.particle_steps += n;
             self.state.steps_since_frame += 1;
             let interval = self.case.numerics.output_interval;
             if interval > 0 && self.state.steps_since_frame >= interval {
-                fields.write_step(self.state.world.time, &self.state.world.particles)?;
+                obs.on_frame_due(self)?;
                 self.state.steps_since_frame = 0;
             }
             let finished = self.advance_phase(&info);
-            progress.tick(
-                self.state.impacts.len(),
-                self.state.world.steps,
-                start.elapsed().as_secs_f64(),
-                session_steps,
-            );
+            obs.on_step(self, &info)?;
             if finished {
                 if interval == 0 {
-                    fields.write_step(self.state.world.time, &self.state.world.particles)?;
+                    obs.on_frame_due(self)?;
                     self.state.steps_since_frame = 0;
                 }
                 self.restart_solver();
-                self.write_checkpoint(start)?;
-                self.write_summary(RunStatus::Running, None, start, *particle_steps)?;
-                progress.impact_done(self.state.impacts.last());
+                obs.on_impact_end(self)?;
             }
         }
-        self.write_checkpoint(start)?;
-        self.write_summary(RunStatus::Completed, None, start, *particle_steps)?;
-        progress.finish();
-        if self.verbosity > 0 {
-            let t = &self.solver.times;
-            eprintln!(
-                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3} ale {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
-                t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal, t.ale,
-                self.solver.geometry_evaluation_ratio(), *particle_steps / start.elapsed().as_secs_f64()
-            );
-        }
+        obs.on_stop(self, StopReason::Completed)?;
         Ok(RunOutcome::Completed)
     }
 
@@ -321,7 +335,6 @@ impl Simulation {
         w.friction_springs.clear();
         w.sphere_force = Vec3::zeros();
         w.sphere_torque = Vec3::zeros();
-        self.solver.params.global_damping = 0.0;
         self.state.current = Some(ImpactProgress {
             index: k,
             phase: Phase::Impact,
@@ -381,7 +394,6 @@ impl Simulation {
                     w.friction_springs.clear();
                     w.sphere_force = Vec3::zeros();
                     w.sphere_torque = Vec3::zeros();
-                    self.solver.params.global_damping = self.relax_damping;
                     cur.phase = Phase::Relax { until: w.time + numerics.relaxation_time, quiet_since: None };
                 }
                 false
@@ -400,7 +412,6 @@ impl Simulation {
                 if w.time < until && !settled {
                     return false;
                 }
-                self.solver.params.global_damping = 0.0;
                 let cur = self.state.current.take().expect("current impact");
                 let mut rec = impacts::impact_record(&self.case, &cur, &self.points[cur.index], w, &self.state.impacts);
                 let s0 = &self.initial_surface;
@@ -437,29 +448,6 @@ impl Simulation {
         self.solver.times = times;
         self.solver.set_geometry_evaluation_counts(evaluated, offered);
     }
-
-    fn write_checkpoint(&mut self, _start: Instant) -> Result<(), FvpmError> {
-        let particles = std::mem::take(&mut self.state.world.particles);
-        let json = serde_json::to_string(&self.state);
-        self.state.world.particles = particles;
-        let json = json
-            .map_err(|e| FvpmError::Io { path: self.out.checkpoint().display().to_string(), reason: e.to_string() })?;
-        checkpoint::write_checkpoint(&self.out.checkpoint(), &self.state.world.particles, &json)?;
-        Ok(())
-    }
-
-    fn write_summary(
-        &self,
-        status: RunStatus,
-        reason: Option<String>,
-        start: Instant,
-        particle_steps: f64,
-    ) -> Result<(), FvpmError> {
-        let s = build_summary(self, status, reason, start.elapsed().as_secs_f64(), particle_steps);
-        summary::write_summary(&self.out.dir, &s)?;
-        summary::write_impacts_csv(&self.out.dir, &s.impacts)?;
-        Ok(())
-    }
 }
 
 fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
@@ -472,13 +460,8 @@ fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
 }
 
 /// Summary of the run so far.
-pub fn build_summary(
-    sim: &Simulation,
-    status: RunStatus,
-    reason: Option<String>,
-    wall: f64,
-    particle_steps: f64,
-) -> Summary {
+pub fn build_summary(sim: &Simulation, status: RunStatus, reason: Option<String>) -> Summary {
+    let (wall, particle_steps) = (sim.session.start.elapsed().as_secs_f64(), sim.session.particle_steps);
     let w = &sim.state.world;
     let est = sim.steady_estimate();
     let damage_failures = || w.failures.iter().filter(|f| !f.fragment);

@@ -318,10 +318,6 @@ pub fn prepare(
     let text = case.to_toml_string()?;
     crate::io::atomic::write_atomic(&out_dir.join("case.toml"), text.as_bytes())?;
     let points = impacts::impact_points(case.erodent.seed, case.erodent.impacts as usize, case.erodent.spot_diameter);
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        let _ = signal_hook::flag::register(sig, Arc::clone(&stop));
-    }
     Ok(Simulation {
         case,
         case_label: case_label.to_owned(),
@@ -331,10 +327,11 @@ pub fn prepare(
         out,
         relax_damping: relax,
         threads: rayon::current_num_threads(),
-        stop,
+        stop: Arc::new(AtomicBool::new(false)),
         verbosity,
         max_steps: None,
         failure_reported: false,
+        session: super::Session::started(),
         initial_surface,
     })
 }

@@ -457,7 +457,7 @@ fn run_one(
     mode: StartMode,
     jobs: usize,
     opts: &SweepOptions,
-    stop: &AtomicBool,
+    stop: &Arc<AtomicBool>,
     pos: usize,
     total: usize,
 ) -> CaseOutcome {
@@ -527,7 +527,7 @@ fn run_case_in_pool(
     mode: StartMode,
     jobs: usize,
     opts: &SweepOptions,
-    stop: &AtomicBool,
+    stop: &Arc<AtomicBool>,
 ) -> Result<(RunOutcome, bool), FvpmError> {
     let threads = case.numerics.threads;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -556,13 +556,9 @@ fn run_case_in_pool(
             crate::run::prepare(case.clone(), &label, Some(&anchor), dir, false, verbosity)?
         };
         sim.max_steps = opts.max_steps_per_case;
-        if stop.load(Ordering::Relaxed) {
-            sim.stop.store(true, Ordering::Relaxed);
-        }
+        // The sweep's flag (set by its SIGINT/SIGTERM handlers) stops the case too.
+        sim.stop = Arc::clone(stop);
         let outcome = sim.run()?;
-        if outcome == RunOutcome::Interrupted && sim.stop.load(Ordering::Relaxed) {
-            stop.store(true, Ordering::Relaxed);
-        }
         Ok((outcome, resumed))
     })
 }

@@ -172,13 +172,24 @@ impl Solver {
 
     /// One step of the stable size [`Solver::stable_dt`]; the step taken is `StepInfo::dt`.
     pub fn advance(&mut self, world: &mut World) -> Result<StepInfo, StepError> {
+        self.advance_damped(world, 0.0)
+    }
+
+    /// [`Solver::advance`] with mass-proportional damping `−c mᵢ uᵢ` everywhere (1/s): the
+    /// relaxation between impacts, whose rate is the impact loop's state, not the solver's.
+    pub fn advance_damped(&mut self, world: &mut World, global_damping: f64) -> Result<StepInfo, StepError> {
         let dt = self.stable_dt(world);
-        self.step(world, dt)
+        self.step_damped(world, dt, global_damping)
     }
 
     /// Advances the world by one step of size `dt` (from [`Solver::stable_dt`] or smaller): the
     /// stages of the module docs, each under its [`StageTimes`] timer.
     pub fn step(&mut self, world: &mut World, dt: f64) -> Result<StepInfo, StepError> {
+        self.step_damped(world, dt, 0.0)
+    }
+
+    /// [`Solver::step`] with mass-proportional damping `−c mᵢ uᵢ` everywhere, `c` in 1/s.
+    pub fn step_damped(&mut self, world: &mut World, dt: f64, global_damping: f64) -> Result<StepInfo, StepError> {
         let mut info = StepInfo { dt, ..Default::default() };
         let mut timer = StageTimer::start();
         let (gravity, rotation) = (self.params.gravity, self.contact.rotation);
@@ -236,7 +247,7 @@ impl Solver {
             fluxes::internal_forces_into(&self.geometry, nb, p, &ws.grad, &ws.minv, opts, &mut ws.flux, &mut ws.force);
         world.energy.flux_dissipation -= dt * power[0];
         world.energy.flux_reconstruction -= dt * power[1];
-        let (cb, cg) = (self.params.boundary_damping, self.params.global_damping);
+        let (cb, cg) = (self.params.boundary_damping, global_damping);
         integrator::body_forces(p, gravity, cb, cg, dt, &mut ws.force, &mut world.energy);
         timer.lap(&mut self.times.fluxes);
         contact_forces::apply_contact_forces(

@@ -24,8 +24,6 @@ pub struct SolverParams {
     pub gravity: Vec3,
     /// Peak rate of the absorbing outer layers, `f = −c(x) m u` (1/s). Default 0 (set by the run).
     pub boundary_damping: f64,
-    /// Mass-proportional damping everywhere (1/s), used in the relaxation phase. Default 0.
-    pub global_damping: f64,
     /// Geometry amortisation: a sphere's interaction vectors are re-evaluated only when some
     /// neighbour has moved relative to it by more than `geometry_tolerance · Δxᵢ` since its last
     /// evaluation; volumes then follow the exact `dVᵢ/dt` of the current Γ (a discrete GCL).
@@ -56,7 +54,6 @@ impl Default for SolverParams {
             min_moment_det: 0.05,
             gravity: Vec3::new(0.0, 0.0, -9.81),
             boundary_damping: 0.0,
-            global_damping: 0.0,
             geometry_tolerance: 0.0,
             velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
             ale: AleParams { shift: 0.0, distortion: 0.02 },

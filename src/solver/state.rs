@@ -57,7 +57,9 @@ pub struct FailureRecord {
 /// Everything that evolves: the target, the erodent and the books.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct World {
-    /// Target particles.
+    /// Target particles. Not part of the serialised world: the checkpoint stores them as HDF5
+    /// datasets beside the world's JSON (`io::checkpoint`).
+    #[serde(skip)]
     pub particles: Particles,
     /// Accelerations aᵢ of the last force evaluation (m/s²).
     pub acceleration: Vec<Vec3>,

@@ -49,3 +49,48 @@ pub fn setup(p: Particles, mat: Material, params: SolverParams, contact: Contact
     let solver = Solver::new(params, mat, contact, &mut world);
     (world, solver)
 }
+
+/// Per-step contact history of the real impact loop, recorded through its observer hook:
+/// first and last contact times (s), peak normal force on the sphere (N), steps.
+#[derive(Debug, Default)]
+pub struct ContactProbe {
+    pub t_on: Option<f64>,
+    pub t_off: f64,
+    pub f_peak: f64,
+    pub steps: usize,
+}
+
+impl fvpm::run::RunObserver for ContactProbe {
+    fn on_step(
+        &mut self,
+        sim: &fvpm::run::Simulation,
+        info: &fvpm::solver::StepInfo,
+    ) -> Result<(), fvpm::error::FvpmError> {
+        self.steps += 1;
+        if info.contacts > 0 {
+            let t = sim.state.world.time;
+            self.t_on.get_or_insert(t - info.dt);
+            self.t_off = t;
+            self.f_peak = self.f_peak.max(info.contact_force.norm());
+        }
+        Ok(())
+    }
+}
+
+/// Runs the case's impacts through the real impact loop (`Simulation::run_with`) with the
+/// probe as its only observer (no output files besides the resolved `case.toml`), in a fresh
+/// scratch folder named `name`; returns the impact records and the particle count.
+pub fn run_impacts(
+    case: fvpm::case::ResolvedCase,
+    name: &str,
+    probe: &mut ContactProbe,
+) -> (Vec<fvpm::io::summary::ImpactRecord>, usize) {
+    let dir = std::env::temp_dir().join(format!("fvpm-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut sim = fvpm::run::prepare(case, name, None, &dir, false, -1).expect("prepare");
+    let n = sim.state.world.particles.len();
+    let outcome = sim.run_with(probe).expect("run");
+    assert_eq!(outcome, fvpm::run::RunOutcome::Completed);
+    let _ = std::fs::remove_dir_all(&dir);
+    (sim.state.impacts.clone(), n)
+}

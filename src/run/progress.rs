@@ -1,6 +1,10 @@
 //! Progress on stderr: a self-updating line on a terminal, periodic log lines otherwise.
 
+use super::observer::RunObserver;
+use super::{Simulation, StopReason};
+use crate::error::FvpmError;
 use crate::io::summary::ImpactRecord;
+use crate::solver::StepInfo;
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
@@ -87,5 +91,34 @@ impl Progress {
         if self.verbosity >= 0 && self.tty {
             let _ = writeln!(std::io::stderr());
         }
+    }
+}
+
+impl RunObserver for Progress {
+    fn on_step(&mut self, sim: &Simulation, _info: &StepInfo) -> Result<(), FvpmError> {
+        let s = &sim.session;
+        self.tick(sim.state.impacts.len(), sim.state.world.steps, s.start.elapsed().as_secs_f64(), s.steps);
+        Ok(())
+    }
+
+    fn on_impact_end(&mut self, sim: &Simulation) -> Result<(), FvpmError> {
+        self.impact_done(sim.state.impacts.last());
+        Ok(())
+    }
+
+    fn on_stop(&mut self, sim: &Simulation, why: StopReason) -> Result<(), FvpmError> {
+        if why != StopReason::Completed {
+            return Ok(());
+        }
+        self.finish();
+        if self.verbosity > 0 {
+            let t = &sim.solver.times;
+            eprintln!(
+                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3} ale {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
+                t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal, t.ale,
+                sim.solver.geometry_evaluation_ratio(), sim.session.particle_steps / sim.session.start.elapsed().as_secs_f64()
+            );
+        }
+        Ok(())
     }
 }
