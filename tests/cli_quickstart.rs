@@ -61,7 +61,7 @@ const IMPACT_FIELDS: &[&str] = &[
     not(feature = "slow-tests"),
     ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
 )]
-fn quickstart_erodes_says_so_writes_every_contract_file_and_field_and_is_bitwise_deterministic() {
+fn quickstart_erodes_says_so_and_writes_every_contract_file_and_field() {
     let a = out_dir("t2");
     let stdout = run_quickstart(&a, 2, None);
     // The result block: what the run found and where its files are.
@@ -99,18 +99,8 @@ fn quickstart_erodes_says_so_writes_every_contract_file_and_field_and_is_bitwise
     // The resolved case re-reads as a valid case.
     let st = Command::new(env!("CARGO_BIN_EXE_fvpm")).arg("check").arg(a.join("case.toml")).output().expect("check");
     assert!(st.status.success(), "fvpm check of the written case.toml failed: {}", String::from_utf8_lossy(&st.stderr));
-    // Same impacts with one thread, bit for bit: the first three impact records of a 1-thread
-    // run of three impacts equal the 2-thread run's (serde_json writes the shortest round-trip
-    // text, so equal text is equal bits).
-    let b = out_dir("t1");
-    run_quickstart(&b, 1, Some(3));
-    let sb: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(
-        sb["impacts"].as_array().unwrap()[..],
-        s["impacts"].as_array().unwrap()[..3],
-        "impact records differ between 1 and 2 threads"
-    );
+    // Thread determinism of whole runs is tests/reliability_runs.rs's
+    // runs_are_bitwise_identical_run_to_run_and_across_thread_counts (one test per level).
     // pyvista opens fields.vtkhdf with the named arrays and its time steps.
     if std::env::var("FVPM_SKIP_PYTHON").as_deref() == Ok("1") {
         eprintln!("FVPM_SKIP_PYTHON=1: pyvista check skipped");

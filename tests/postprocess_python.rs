@@ -359,3 +359,100 @@ fn a_reader_holding_the_fields_file_open_does_not_stop_the_run_appending_to_it()
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The pvpython of a ParaView install: `FVPM_PVPYTHON`, else `pvpython` on the PATH; `None`
+/// (with a message) when there is none.
+fn pvpython() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("FVPM_PVPYTHON") {
+        return Some(PathBuf::from(p));
+    }
+    let found = std::env::var_os("PATH")
+        .and_then(|paths| std::env::split_paths(&paths).map(|d| d.join("pvpython")).find(|p| p.is_file()));
+    if found.is_none() {
+        eprintln!(
+            "skipped: no ParaView (pvpython not on PATH; Debian: apt-get install paraview python3-paraview xvfb, \
+             or set FVPM_PVPYTHON)"
+        );
+    }
+    found
+}
+
+/// ParaView opens the run's `fields.xdmf` sidecar (the file for ParaView 5.9–5.11, whose
+/// readers cannot read PolyData VTKHDF) with its Xdmf2 reader: every frame, the last frame's
+/// point count equal to the run's surviving particles and a damage array, and a screenshot of
+/// it renders (under Xvfb when `xvfb-run` is there). Skipped with a message without ParaView.
+#[test]
+fn paraview_opens_the_xdmf_sidecar_and_renders_a_screenshot_of_the_last_frame() {
+    let Some(pv) = pvpython() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("fvpm-paraview-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_fvpm"))
+        .current_dir(root)
+        .args(["-q", "run", "cases/tests/tiny-2impacts.toml", "--threads", "1", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let n = summary["n_particles"].as_u64().unwrap();
+    let script = r#"
+import sys
+from paraview.simple import XDMFReader, GetActiveViewOrCreate, Show, ResetCamera, SaveScreenshot, ColorBy, Render
+d = sys.argv[1]
+r = XDMFReader(FileNames=[d + "/fields.xdmf"])
+r.UpdatePipelineInformation()
+ts = list(r.TimestepValues) if hasattr(r.TimestepValues, "__len__") else [r.TimestepValues]
+r.UpdatePipeline(ts[-1])
+info = r.GetDataInformation()
+names = [r.PointData.GetArray(i).GetName() for i in range(r.PointData.GetNumberOfArrays())]
+v = GetActiveViewOrCreate("RenderView")
+v.ViewTime = ts[-1]
+disp = Show(r, v)
+disp.SetRepresentationType("Points")
+disp.PointSize = 4
+disp.RenderPointsAsSpheres = 1
+ColorBy(disp, ("POINTS", "equivalent_plastic_strain"))
+disp.SetScalarBarVisibility(v, True)
+v.CameraFocalPoint = [0.0, 0.0, 0.0]
+v.CameraPosition = [0.0, -1.0e-3, 6.0e-4]
+v.CameraViewUp = [0.0, 0.0, 1.0]
+ResetCamera(v)
+Render(v)
+SaveScreenshot(d + "/paraview.png", v, ImageResolution=[640, 480])
+print("frames", len(ts), "points", info.GetNumberOfPoints(), "arrays", ",".join(names))
+"#;
+    let script_path = dir.join("paraview_check.py");
+    std::fs::write(&script_path, script).unwrap();
+    let xvfb = Path::new("/usr/bin/xvfb-run");
+    let run_pv = || {
+        let mut cmd = if xvfb.is_file() {
+            let mut c = Command::new(xvfb);
+            c.args(["-a", "-s", "-screen 0 1024x768x24"]).arg(&pv);
+            c
+        } else {
+            Command::new(&pv)
+        };
+        cmd.arg(&script_path).arg(&dir).output().unwrap()
+    };
+    // A virtual X server that is not up yet when ParaView connects ("bad X server connection",
+    // seen once in five runs on a loaded machine) is the display's fault, not the file's: retry.
+    let mut res = run_pv();
+    for _ in 0..2 {
+        if res.status.success() || !String::from_utf8_lossy(&res.stderr).contains("bad X server connection") {
+            break;
+        }
+        res = run_pv();
+    }
+    let stdout = String::from_utf8_lossy(&res.stdout);
+    assert!(res.status.success(), "pvpython failed:\n{stdout}\n{}", String::from_utf8_lossy(&res.stderr));
+    let line = stdout.lines().find(|l| l.starts_with("frames ")).unwrap_or_else(|| panic!("no result line:\n{stdout}"));
+    let f: Vec<&str> = line.split_whitespace().collect();
+    let frames: usize = f[1].parse().unwrap();
+    assert!(frames >= 3, "{line}: the initial frame and one per impact");
+    assert_eq!(f[3].parse::<u64>().unwrap(), n, "{line}: last frame's points vs the run's {n} particles");
+    assert!(f[5].split(',').any(|a| a == "damage"), "{line}");
+    check_png(&dir.join("paraview.png"), 5_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
