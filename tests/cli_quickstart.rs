@@ -135,5 +135,4 @@ print("ok", len(f), m.n_points)
         .expect("python");
     assert!(out.status.success(), "pyvista could not read fields.vtkhdf: {}", String::from_utf8_lossy(&out.stderr));
     let _ = std::fs::remove_dir_all(&a);
-    let _ = std::fs::remove_dir_all(&b);
 }
