@@ -1,12 +1,13 @@
 //! Case files: what a user writes (`cases/*.toml`) and the fully resolved case a run uses.
 //!
-//! A case is read in two layers:
-//!
-//! 1. [`Case`] is what the file says. Every value is an `Option`; unknown keys are errors
-//!    (`#[serde(deny_unknown_fields)]` on every section, plus a walk against the schema that names
-//!    the dotted key path of the offending key).
-//! 2. [`ResolvedCase`] has every default written out. It is validated ([`validate`]) and is what a
-//!    run writes as `DIR/case.toml`; re-reading that file gives the same `ResolvedCase` again.
+//! Each key is declared once, as a field of [`ResolvedCase`]'s sections with its doc comment
+//! (meaning, unit, default in brackets) and its default in the section's `Default`: a file is
+//! deserialised straight into it (`#[serde(default)]`: a key the file leaves out takes the
+//! default). Unknown keys are errors (`#[serde(deny_unknown_fields)]` on every section, plus a
+//! walk against the schema that names the dotted key path of the offending key). The resolved
+//! case is validated ([`validate`]) and is what a run writes as `DIR/case.toml`; re-reading that
+//! file gives the same `ResolvedCase` again. `docs/reference.md` is generated from the same
+//! declarations.
 //!
 //! Keys are snake_case, exactly as in the contract (`target.finest_spacing`, `erodent.angle_deg`).
 //! All quantities are SI (m, kg, s, Pa) unless the name carries a unit suffix (`_deg`).
@@ -51,140 +52,7 @@ pub const QUICKSTART: &str = include_str!("../../cases/quickstart.toml");
 pub const QUICKSTART_LABEL: &str = "quickstart";
 
 // ---------------------------------------------------------------------------------------------
-// Layer 1: what the file says
-// ---------------------------------------------------------------------------------------------
-
-/// A case file as written: every value optional, unknown keys rejected.
-///
-/// See [`ResolvedCase`] for the meaning, unit and default of every key.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Case {
-    /// `[target]`: the eroded block.
-    #[serde(default)]
-    pub target: TargetInput,
-    /// `[erodent]`: the impacting spheres.
-    #[serde(default)]
-    pub erodent: ErodentInput,
-    /// `[numerics]`: time stepping and output.
-    #[serde(default)]
-    pub numerics: NumericsInput,
-    /// `[steady]`: steady-state detection of the erosion rate.
-    #[serde(default)]
-    pub steady: SteadyInput,
-    /// `[material]`: free-form overrides of the material file (validated by the material loader).
-    #[serde(default)]
-    pub material: Option<toml::Table>,
-}
-
-/// `[target]` as written. Field meanings and defaults: [`Target`].
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TargetInput {
-    /// See [`Target::material`].
-    pub material: Option<String>,
-    /// See [`Target::model`].
-    pub model: Option<String>,
-    /// See [`Target::finest_spacing`] (m).
-    pub finest_spacing: Option<f64>,
-    /// See [`Target::levels`].
-    pub levels: Option<u32>,
-    /// See [`Target::kappa`] (dimensionless).
-    pub kappa: Option<f64>,
-    /// See [`Target::fine_width`] (m).
-    pub fine_width: Option<f64>,
-    /// See [`Target::fine_depth`] (m).
-    pub fine_depth: Option<f64>,
-    /// See [`Target::buffer_layers`].
-    pub buffer_layers: Option<u32>,
-    /// See [`Target::fixed_layers`].
-    pub fixed_layers: Option<u32>,
-    /// See [`Target::damping_layers`].
-    pub damping_layers: Option<u32>,
-    /// See [`Target::damping_rate`] (1/s).
-    pub damping_rate: Option<f64>,
-}
-
-/// `[erodent]` as written. Field meanings and defaults: [`Erodent`].
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ErodentInput {
-    /// See [`Erodent::diameter`] (m).
-    pub diameter: Option<f64>,
-    /// See [`Erodent::density`] (kg/m³).
-    pub density: Option<f64>,
-    /// See [`Erodent::rigid`].
-    pub rigid: Option<bool>,
-    /// See [`Erodent::youngs_modulus`] (Pa).
-    pub youngs_modulus: Option<f64>,
-    /// See [`Erodent::poisson_ratio`].
-    pub poisson_ratio: Option<f64>,
-    /// See [`Erodent::velocity`] (m/s).
-    pub velocity: Option<f64>,
-    /// See [`Erodent::angle_deg`] (degrees).
-    pub angle_deg: Option<f64>,
-    /// See [`Erodent::friction`].
-    pub friction: Option<f64>,
-    /// See [`Erodent::rotation`].
-    pub rotation: Option<bool>,
-    /// See [`Erodent::impacts`].
-    pub impacts: Option<u32>,
-    /// See [`Erodent::seed`].
-    pub seed: Option<u64>,
-    /// See [`Erodent::spot_diameter`] (m).
-    pub spot_diameter: Option<f64>,
-    /// See [`Erodent::start_gap`] (m).
-    pub start_gap: Option<f64>,
-}
-
-/// `[numerics]` as written. Field meanings and defaults: [`Numerics`].
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NumericsInput {
-    /// See [`Numerics::cfl`].
-    pub cfl: Option<f64>,
-    /// See [`Numerics::output_interval`] (steps).
-    pub output_interval: Option<u64>,
-    /// See [`Numerics::penalty_factor`].
-    pub penalty_factor: Option<f64>,
-    /// See [`Numerics::contact_cfl`].
-    pub contact_cfl: Option<f64>,
-    /// See [`Numerics::max_impact_time`] (s).
-    pub max_impact_time: Option<f64>,
-    /// See [`Numerics::relaxation_time`] (s).
-    pub relaxation_time: Option<f64>,
-    /// See [`Numerics::relaxation_damping`] (1/s).
-    pub relaxation_damping: Option<f64>,
-    /// See [`Numerics::relaxation_energy_fraction`].
-    pub relaxation_energy_fraction: Option<f64>,
-    /// See [`Numerics::geometry_tolerance`].
-    pub geometry_tolerance: Option<f64>,
-    /// See [`Numerics::ale_shift`].
-    pub ale_shift: Option<f64>,
-    /// See [`Numerics::ale_distortion`].
-    pub ale_distortion: Option<f64>,
-    /// See [`Numerics::threads`].
-    pub threads: Option<usize>,
-    /// See [`Numerics::stress_reconstruction`].
-    pub stress_reconstruction: Option<f64>,
-}
-
-/// `[steady]` as written. Field meanings and defaults: [`Steady`].
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SteadyInput {
-    /// See [`Steady::min_impacts`].
-    pub min_impacts: Option<u32>,
-    /// See [`Steady::min_eroded_particles`].
-    pub min_eroded_particles: Option<u32>,
-    /// See [`Steady::early_stop`].
-    pub early_stop: Option<bool>,
-    /// See [`Steady::confidence`].
-    pub confidence: Option<f64>,
-}
-
-// ---------------------------------------------------------------------------------------------
-// Layer 2: every default written out
+// The schema: each key declared once, with its meaning, unit and default
 // ---------------------------------------------------------------------------------------------
 
 /// A case with every default written out: what a run uses and writes as `DIR/case.toml`.
@@ -192,7 +60,7 @@ pub struct SteadyInput {
 /// Serialising it with [`ResolvedCase::to_toml_string`] and parsing the result with
 /// [`parse_case_str`] gives back an equal value.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ResolvedCase {
     /// `[target]`: the eroded block.
     pub target: Target,
@@ -209,7 +77,7 @@ pub struct ResolvedCase {
 
 /// `[target]`: material, model and the refined block of particles. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Target {
     /// Material file stem in `materials/` (a plain file stem, no path separators)
     /// \[`"ti-6al-4v"`\].
@@ -266,7 +134,7 @@ impl Default for Target {
 /// `[erodent]`: the spheres and the impact sequence. Defaults in brackets (a 100 µm SiC sphere
 /// at 55 m/s and 45°, translating, frictionless, as in the reference study's model curves).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Erodent {
     /// Sphere diameter, m [1.0e-4].
     pub diameter: f64,
@@ -326,7 +194,7 @@ impl Default for Erodent {
 
 /// `[numerics]`: time stepping, contact penalty and output. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Numerics {
     /// Courant number of the acoustic time step Δt = cfl·Δx/(c_L + v), in (0, 1] [0.3].
     pub cfl: f64,
@@ -394,7 +262,7 @@ impl Default for Numerics {
 
 /// `[steady]`: detection of the steady erosion rate. Defaults in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Steady {
     /// Fewest impacts in the steady part before the rate counts as steady (and before an early
     /// stop), ≥ 2 (a slope needs two points; below 4 acts as 4) \[20\].
@@ -474,69 +342,6 @@ impl ResolvedCase {
     }
 }
 
-impl Case {
-    /// Fills every missing value with its default ([`Target::default`], [`Erodent::default`],
-    /// [`Numerics::default`], [`Steady::default`], empty material overrides). Does not validate.
-    pub fn resolve(self) -> ResolvedCase {
-        let (t, dt) = (self.target, Target::default());
-        let (e, de) = (self.erodent, Erodent::default());
-        let (n, dn) = (self.numerics, Numerics::default());
-        let (s, ds) = (self.steady, Steady::default());
-        ResolvedCase {
-            target: Target {
-                material: t.material.unwrap_or(dt.material),
-                model: t.model.unwrap_or(dt.model),
-                finest_spacing: t.finest_spacing.unwrap_or(dt.finest_spacing),
-                levels: t.levels.unwrap_or(dt.levels),
-                kappa: t.kappa.unwrap_or(dt.kappa),
-                fine_width: t.fine_width.unwrap_or(dt.fine_width),
-                fine_depth: t.fine_depth.unwrap_or(dt.fine_depth),
-                buffer_layers: t.buffer_layers.unwrap_or(dt.buffer_layers),
-                fixed_layers: t.fixed_layers.unwrap_or(dt.fixed_layers),
-                damping_layers: t.damping_layers.unwrap_or(dt.damping_layers),
-                damping_rate: t.damping_rate.unwrap_or(dt.damping_rate),
-            },
-            erodent: Erodent {
-                diameter: e.diameter.unwrap_or(de.diameter),
-                density: e.density.unwrap_or(de.density),
-                rigid: e.rigid.unwrap_or(de.rigid),
-                youngs_modulus: e.youngs_modulus.unwrap_or(de.youngs_modulus),
-                poisson_ratio: e.poisson_ratio.unwrap_or(de.poisson_ratio),
-                velocity: e.velocity.unwrap_or(de.velocity),
-                angle_deg: e.angle_deg.unwrap_or(de.angle_deg),
-                friction: e.friction.unwrap_or(de.friction),
-                rotation: e.rotation.unwrap_or(de.rotation),
-                impacts: e.impacts.unwrap_or(de.impacts),
-                seed: e.seed.unwrap_or(de.seed),
-                spot_diameter: e.spot_diameter.unwrap_or(de.spot_diameter),
-                start_gap: e.start_gap.unwrap_or(de.start_gap),
-            },
-            numerics: Numerics {
-                cfl: n.cfl.unwrap_or(dn.cfl),
-                output_interval: n.output_interval.unwrap_or(dn.output_interval),
-                penalty_factor: n.penalty_factor.unwrap_or(dn.penalty_factor),
-                contact_cfl: n.contact_cfl.unwrap_or(dn.contact_cfl),
-                max_impact_time: n.max_impact_time.unwrap_or(dn.max_impact_time),
-                relaxation_time: n.relaxation_time.unwrap_or(dn.relaxation_time),
-                relaxation_damping: n.relaxation_damping.unwrap_or(dn.relaxation_damping),
-                relaxation_energy_fraction: n.relaxation_energy_fraction.unwrap_or(dn.relaxation_energy_fraction),
-                geometry_tolerance: n.geometry_tolerance.unwrap_or(dn.geometry_tolerance),
-                ale_shift: n.ale_shift.unwrap_or(dn.ale_shift),
-                ale_distortion: n.ale_distortion.unwrap_or(dn.ale_distortion),
-                threads: n.threads.unwrap_or(dn.threads),
-                stress_reconstruction: n.stress_reconstruction.unwrap_or(dn.stress_reconstruction),
-            },
-            steady: Steady {
-                min_impacts: s.min_impacts.unwrap_or(ds.min_impacts),
-                min_eroded_particles: s.min_eroded_particles.unwrap_or(ds.min_eroded_particles),
-                early_stop: s.early_stop.unwrap_or(ds.early_stop),
-                confidence: s.confidence.unwrap_or(ds.confidence),
-            },
-            material: self.material.unwrap_or_default(),
-        }
-    }
-}
-
 // ---------------------------------------------------------------------------------------------
 // Loading
 // ---------------------------------------------------------------------------------------------
@@ -589,11 +394,11 @@ pub(crate) fn resolve_table(
     text: Option<&str>,
 ) -> Result<ResolvedCase, InputError> {
     check_unknown_keys(&table, file_label)?;
-    let case: Case = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+    let resolved: ResolvedCase = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
         let key = error_key_path(&e).unwrap_or_else(|| "case".to_owned());
         let mut reason = one_line(e.message());
         if let Some(text) = text {
-            if let Err(located) = toml::from_str::<Case>(text) {
+            if let Err(located) = toml::from_str::<ResolvedCase>(text) {
                 if let Some(span) = located.span() {
                     reason = format!("{reason} ({})", line_column(text, span.start));
                 }
@@ -601,7 +406,6 @@ pub(crate) fn resolve_table(
         }
         InputError::new(file_label, key, reason)
     })?;
-    let resolved = case.resolve();
     validate(&resolved, file_label)?;
     Ok(resolved)
 }
@@ -794,12 +598,12 @@ mod tests {
     }
 
     #[test]
-    fn resolved_toml_has_every_schema_key_so_case_and_resolved_agree() {
-        // Deserialising the full default table as a `Case` exercises every Option field: a key
-        // present in `ResolvedCase` but missing from `Case` would be rejected as unknown.
+    fn the_schema_table_of_the_defaults_reads_back_as_the_defaults() {
+        // The full default table (every key written out) parses into the defaults: the serialised
+        // and the deserialised forms of each key are the same declaration.
         let table = schema();
-        let case: Case = toml::Value::Table(table.clone()).try_into().unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(case.resolve(), ResolvedCase::default());
+        let case: ResolvedCase = toml::Value::Table(table.clone()).try_into().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(case, ResolvedCase::default());
         assert_eq!(table.len(), 5, "sections: {:?}", table.keys().collect::<Vec<_>>());
     }
 
