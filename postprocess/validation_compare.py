@@ -37,6 +37,24 @@ def impacts(case_dir: Path):
         return list(csv.DictReader(f))
 
 
+def angle_key(a: str) -> float:
+    try:
+        return float(a)
+    except ValueError:
+        return math.inf
+
+
+def case_angle(case_dir: Path) -> str:
+    """erodent.angle_deg of a case folder's resolved case.toml ("?" without one)."""
+    import tomllib
+
+    try:
+        with open(case_dir / "case.toml", "rb") as f:
+            return f"{tomllib.load(f)['erodent']['angle_deg']:g}"
+    except (OSError, KeyError, ValueError):
+        return "?"
+
+
 def mean(v):
     v = list(v)
     return sum(v) / len(v) if v else float("nan")
@@ -64,21 +82,24 @@ def main(argv=None) -> int:
         if a.key not in r:
             print(f"{a.sweep_dir / 'sweep.csv'}: no column {a.key}", file=sys.stderr)
             return 2
-        angle, value = r.get("erodent.angle_deg", "?"), r[a.key]
+        value = r[a.key]
         if value not in order:
             order.append(value)
-        if r["status"] != "completed":
-            pending.append(f"{r['case']} ({r['status']})")
-            continue
         d = a.sweep_dir / r["case"]
+        angle = r.get("erodent.angle_deg") or case_angle(d)
+        # The case folder's own summary is newer than the table of a sweep still running.
+        s = json.loads((d / "summary.json").read_text()) if (d / "summary.json").is_file() else {}
+        status = s.get("status", r["status"])
+        if status != "completed":
+            pending.append(f"{r['case']} ({status})")
+            continue
         rows = impacts(d)
-        s = json.loads((d / "summary.json").read_text())
         groups[(angle, value)].append(
             dict(
                 seed=r.get("erodent.seed", "?"),
-                rate=float(r["erosion_rate_mg_per_g"] or "nan"),
-                ci=float(r["erosion_rate_ci95_mg_per_g"] or "nan"),
-                steady=r["steady"],
+                rate=float(s["erosion_rate_mg_per_g"]),
+                ci=float(s["erosion_rate_ci95_mg_per_g"]),
+                steady=str(s["steady"]).lower(),
                 e=mean(float(x["restitution"]) for x in rows),
                 f=mean(float(x["max_normal_force_N"]) for x in rows),
                 e_all=[float(x["restitution"]) for x in rows],
@@ -98,7 +119,7 @@ def main(argv=None) -> int:
     out.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     summary = {}
     rank = {v: k for k, v in enumerate(order)}
-    for (angle, value), cases in sorted(groups.items(), key=lambda kv: (float(kv[0][0]), rank[kv[0][1]])):
+    for (angle, value), cases in sorted(groups.items(), key=lambda kv: (angle_key(kv[0][0]), rank[kv[0][1]])):
         for c in sorted(cases, key=lambda c: c["seed"]):
             out.append(
                 f"| {angle} | {value} | {c['seed']} | {c['n']} | {c['rate']:.2f} ± {c['ci']:.2f} | {c['steady']} | "
@@ -118,13 +139,13 @@ def main(argv=None) -> int:
     out.append("")
     out.append(f"| angle | {a.key} | seeds | mean rate (mg/g) ± interval of the mean | seed sd | mean e | mean F_max (N) | steps/impact | wall/run (s) |")
     out.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for (angle, value), g in sorted(summary.items(), key=lambda kv: (float(kv[0][0]), rank[kv[0][1]])):
+    for (angle, value), g in sorted(summary.items(), key=lambda kv: (angle_key(kv[0][0]), rank[kv[0][1]])):
         out.append(
             f"| {angle} | {value} | {g['k']} | {g['m']:.2f} ± {g['ci']:.2f} | {g['sd']:.2f} | {g['e']:.4f} | "
             f"{g['f']:.4f} | {g['steps']:.0f} | {g['wall']:.0f} |"
         )
     out.append("")
-    angles = sorted({k[0] for k in summary}, key=float)
+    angles = sorted({k[0] for k in summary}, key=angle_key)
     for angle in angles:
         vals = sorted((v for (an, v) in summary if an == angle), key=lambda v: rank[v])
         if a.baseline is not None:
