@@ -75,6 +75,3 @@ pub mod par;
 pub mod particles;
 pub mod run;
 pub mod solver;
-
-/// Floating-point type of the whole crate.
-pub type Real = f64;

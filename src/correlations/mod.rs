@@ -33,16 +33,7 @@ pub use evaluate::{
     ConditionsEvaluation, CorrelationRow, ModelErosion, RunTotals, CORRELATIONS_FILE,
 };
 
-/// Converts an erosion ratio from kg of target per kg of erodent to mg per g: ×1000
-/// (1 kg/kg = 10⁶ mg / 10³ g).
-pub fn kg_per_kg_to_mg_per_g(kg_per_kg: f64) -> f64 {
-    kg_per_kg * 1.0e3
-}
-
-/// Converts an erosion ratio from mg of target per g of erodent to kg/kg: ×10⁻³.
-pub fn mg_per_g_to_kg_per_kg(mg_per_g: f64) -> f64 {
-    mg_per_g * 1.0e-3
-}
+pub use crate::run::steady::kg_per_kg_to_mg_per_g;
 
 /// Mass of a solid sphere, m = ρ π d³ / 6 (kg), from its diameter `d` (m) and density `ρ`
 /// (kg/m³). A 100 µm SiC sphere at 3100 kg/m³ has 1.623×10⁻⁹ kg (method.md §0).

@@ -276,7 +276,12 @@ impl VtkHdfWriter {
                     let v: Vec<u8> = particles.fixed.iter().map(|f| u8::from(*f)).collect();
                     append_1d(&ds, &v, p)?
                 }
-                _ => append_1d(&ds, &scalar_field(particles, name), p)?,
+                _ => {
+                    // A field in POINT_ARRAYS without a writer is an error, not zero rows.
+                    let v = scalar_field(particles, name)
+                        .ok_or_else(|| IoError::new(p, format!("no writer for point array {name}")))?;
+                    append_1d(&ds, &v, p)?
+                }
             }
         }
         let verts = group(&root, "Vertices", p)?;
@@ -335,8 +340,9 @@ fn step_rows(root: &Group, n_steps: usize, path: &Path) -> Result<Vec<super::xdm
         .collect())
 }
 
-fn scalar_field(ps: &Particles, name: &str) -> Vec<f64> {
-    match name {
+/// The scalar point array `name` of [`POINT_ARRAYS`] (`None` for a name without a writer).
+fn scalar_field(ps: &Particles, name: &str) -> Option<Vec<f64>> {
+    Some(match name {
         "pressure" => ps.pressure.clone(),
         "von_mises_stress" => ps.stress_dev.iter().map(|s| s.von_mises()).collect(),
         "equivalent_plastic_strain" => ps.plastic.iter().map(|h| h.eqps).collect(),
@@ -349,8 +355,8 @@ fn scalar_field(ps: &Particles, name: &str) -> Vec<f64> {
         "mass" => ps.mass.clone(),
         "support_radius" => ps.support_radius.clone(),
         "spacing" => ps.spacing.clone(),
-        _ => Vec::new(),
-    }
+        _ => return None,
+    })
 }
 
 fn check_lengths(ps: &Particles, path: &Path) -> Result<(), IoError> {
@@ -486,6 +492,16 @@ fn truncate_to_steps(root: &Group, keep: usize, path: &Path) -> Result<u64, IoEr
 mod tests {
     use super::*;
     use crate::math::{SymTensor3, Vec3};
+
+    #[test]
+    fn every_scalar_point_array_has_a_writer() {
+        let p = Particles::default();
+        for (name, kind) in POINT_ARRAYS {
+            if kind == ArrayKind::Scalar {
+                assert!(scalar_field(&p, name).is_some(), "{name} has no writer: it would be written as no rows");
+            }
+        }
+    }
 
     pub(crate) fn block(n: usize, id0: u64) -> Particles {
         let mut p = Particles::default();

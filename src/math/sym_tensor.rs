@@ -92,16 +92,6 @@ impl SymTensor3 {
         SymTensor3([a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4], a[5] + b[5]])
     }
 
-    /// Jaumann co-rotation over a step: `s + Δt (W s − s W)` for a skew spin `W`
-    /// (the objective part of `ṡ = 2G dev D + W s − s W`). `W s − s W` is symmetric for
-    /// symmetric `s` and skew `W`, so the result stays symmetric.
-    pub fn jaumann_increment(&self, w: &Mat3, dt: f64) -> Self {
-        let s = self.to_matrix();
-        let ws = w * s;
-        let r = ws + ws.transpose(); // W s − s W = W s + (W s)ᵀ, since (W s)ᵀ = s Wᵀ = −s W
-        self.add(&SymTensor3::sym_of(&r).scale(dt))
-    }
-
     /// `true` if every component is finite.
     pub fn is_finite(&self) -> bool {
         self.0.iter().all(|v| v.is_finite())
@@ -122,16 +112,5 @@ mod tests {
     fn von_mises_of_pure_shear_is_sqrt3_tau() {
         let s = SymTensor3([0.0, 0.0, 0.0, 10.0, 0.0, 0.0]);
         assert!((s.von_mises() - 10.0 * 3f64.sqrt()).abs() < 1e-12);
-    }
-
-    #[test]
-    fn jaumann_increment_matches_matrix_form() {
-        let s = SymTensor3([1.0, 2.0, 3.0, 0.5, -0.25, 0.75]);
-        let w = Mat3::new(0.0, 0.3, -0.2, -0.3, 0.0, 0.1, 0.2, -0.1, 0.0);
-        let dt = 0.01;
-        let sm = s.to_matrix();
-        let expect = sm + (w * sm - sm * w) * dt;
-        let got = s.jaumann_increment(&w, dt).to_matrix();
-        assert!((expect - got).norm() < 1e-14);
     }
 }

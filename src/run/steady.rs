@@ -97,7 +97,8 @@ pub struct SteadyEstimate {
     pub n_points_used: usize,
 }
 
-/// Converts a rate in kg/kg to mg/g (× 1000).
+/// Converts an erosion ratio from kg of target per kg of erodent to mg per g: ×1000
+/// (1 kg/kg = 10⁶ mg / 10³ g). The one definition; `correlations` re-exports it.
 pub fn kg_per_kg_to_mg_per_g(rate_kg_per_kg: f64) -> f64 {
     rate_kg_per_kg * 1000.0
 }
