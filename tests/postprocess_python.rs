@@ -262,14 +262,11 @@ print("ok", f)
     }
 }
 
-/// `postprocess/report.py RUN_DIR` on a real (tiny, two-impact) run through the binary: the
-/// four figures are PNG images of some size and `index.md` links each of them; the run's
-/// `fields.xdmf` opens in VTK's Xdmf2 reader with every step and the VTKHDF's values.
-#[test]
-fn the_run_report_writes_its_figures_and_index_and_the_xdmf_sidecar_reads_as_the_vtkhdf() {
-    let Some(py) = python() else { return };
+/// A real two-impact run of `cases/tests/tiny-2impacts.toml` through the binary into a fresh
+/// scratch folder `fvpm-<name>-<pid>`; returns the folder.
+fn tiny_run(name: &str) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("fvpm-report-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("fvpm-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_fvpm"))
         .current_dir(root)
@@ -278,6 +275,17 @@ fn the_run_report_writes_its_figures_and_index_and_the_xdmf_sidecar_reads_as_the
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    dir
+}
+
+/// `postprocess/report.py RUN_DIR` on a real (tiny, two-impact) run through the binary: the
+/// four figures are PNG images of some size and `index.md` links each of them; the run's
+/// `fields.xdmf` opens in VTK's Xdmf2 reader with every step and the VTKHDF's values.
+#[test]
+fn the_run_report_writes_its_figures_and_index_and_the_xdmf_sidecar_reads_as_the_vtkhdf() {
+    let Some(py) = python() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tiny_run("report");
     run(&py, &[root.join("postprocess/report.py").to_str().unwrap(), dir.to_str().unwrap()]);
     let index = std::fs::read_to_string(dir.join("report/index.md")).unwrap();
     for png in ["erosion.png", "impacts.png", "section.png", "surface.png"] {
@@ -384,16 +392,7 @@ fn pvpython() -> Option<PathBuf> {
 #[test]
 fn paraview_opens_the_xdmf_sidecar_and_renders_a_screenshot_of_the_last_frame() {
     let Some(pv) = pvpython() else { return };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("fvpm-paraview-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let out = Command::new(env!("CARGO_BIN_EXE_fvpm"))
-        .current_dir(root)
-        .args(["-q", "run", "cases/tests/tiny-2impacts.toml", "--threads", "1", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let dir = tiny_run("paraview");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let n = summary["n_particles"].as_u64().unwrap();
