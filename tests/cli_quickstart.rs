@@ -10,12 +10,9 @@ fn out_dir(tag: &str) -> PathBuf {
 }
 
 /// Runs the built-in quickstart (optionally only its first `impacts`); returns its stdout.
-fn run_quickstart(dir: &Path, threads: usize, impacts: Option<u32>) -> String {
+fn run_quickstart(dir: &Path, threads: usize) -> String {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_fvpm"));
     cmd.args(["run", "--out"]).arg(dir).args(["--threads", &threads.to_string()]);
-    if let Some(n) = impacts {
-        cmd.args(["--impacts", &n.to_string()]);
-    }
     let out = cmd.output().expect("run fvpm");
     assert!(out.status.success(), "fvpm run (quickstart) failed: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).into_owned()
@@ -63,7 +60,7 @@ const IMPACT_FIELDS: &[&str] = &[
 )]
 fn quickstart_erodes_says_so_and_writes_every_contract_file_and_field() {
     let a = out_dir("t2");
-    let stdout = run_quickstart(&a, 2, None);
+    let stdout = run_quickstart(&a, 2);
     // The result block: what the run found and where its files are.
     for line in ["erosion rate", "eroded mass", "removed particles", "wall time", "output", "postprocess/report.py"] {
         assert!(stdout.contains(line), "result block lacks {line:?}:\n{stdout}");

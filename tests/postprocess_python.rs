@@ -121,8 +121,7 @@ fn check_png(path: &Path, min_bytes: u64) {
 fn python_postprocessing_reads_rust_output() {
     let Some(py) = python() else { return };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("fvpm-postprocess-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch("postprocess");
     std::fs::create_dir_all(&dir).unwrap();
 
     // Fields: 3 steps, the crater grows so the point count shrinks.
@@ -262,12 +261,18 @@ print("ok", f)
     }
 }
 
+/// A fresh (removed if present) scratch folder `fvpm-<name>-<pid>` in the temp dir.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fvpm-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 /// A real two-impact run of `cases/tests/tiny-2impacts.toml` through the binary into a fresh
 /// scratch folder `fvpm-<name>-<pid>`; returns the folder.
 fn tiny_run(name: &str) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("fvpm-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch(name);
     let out = Command::new(env!("CARGO_BIN_EXE_fvpm"))
         .current_dir(root)
         .args(["-q", "run", "cases/tests/tiny-2impacts.toml", "--threads", "1", "--out"])
@@ -326,8 +331,7 @@ print("xdmf ok", len(ts))
 fn a_reader_holding_the_fields_file_open_does_not_stop_the_run_appending_to_it() {
     let Some(py) = python() else { return };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("fvpm-lock-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = scratch("lock");
     let fvpm = |impacts: &str, resume: bool| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_fvpm"));
         c.current_dir(root)
