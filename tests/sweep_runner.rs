@@ -241,3 +241,32 @@ fn a_case_whose_checkpoint_cannot_be_written_ends_failed_with_a_summary_saying_w
     assert!(why.contains("checkpoint"), "failure reason {why:?}");
     assert!(matches!(report.outcomes[1], CaseOutcome::Completed { .. }), "the other cases still run");
 }
+
+#[test]
+fn a_checkpoint_that_cannot_be_resumed_is_kept_and_the_case_starts_afresh() {
+    let (sweep_path, out1) = reference();
+    let sweep = load_sweep(sweep_path).unwrap();
+    let dir = scratch("unresumed");
+    let out = dir.join("out");
+    // Only case 1 (rank 1 of 4 processes): marked running, with a checkpoint this binary cannot
+    // read (as one written by a newer fvpm would be).
+    let case_dir = out.join(&sweep.cases[1].name);
+    std::fs::create_dir_all(&case_dir).unwrap();
+    let s = read(&out1.join(&sweep.cases[1].name).join("summary.json"));
+    std::fs::write(
+        case_dir.join("summary.json"),
+        s.replacen("\"status\": \"completed\"", "\"status\": \"running\"", 1),
+    )
+    .unwrap();
+    let junk = b"not an HDF5 file: a checkpoint of another format".to_vec();
+    std::fs::write(case_dir.join("checkpoint.h5"), &junk).unwrap();
+    let mut opts = SweepOptions::new(&out, sweep_path, 1);
+    opts.verbosity = -1;
+    (opts.rank, opts.size) = (1, 4);
+    let report = run_sweep(&sweep, &opts).unwrap();
+    assert!(matches!(report.outcomes[1], CaseOutcome::Completed { resumed: false, .. }), "{:?}", report.outcomes);
+    let kept = case_dir.join(fvpm::run::sweep_runner::UNRESUMED_CHECKPOINT);
+    assert_eq!(std::fs::read(&kept).unwrap(), junk, "the unreadable checkpoint was not kept");
+    let name = &sweep.cases[1].name;
+    assert_eq!(read(&case_dir.join("impacts.csv")), read(&out1.join(name).join("impacts.csv")));
+}

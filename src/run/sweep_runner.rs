@@ -516,6 +516,10 @@ fn run_one(
     outcome
 }
 
+/// File name under which a case folder keeps a checkpoint the sweep could not resume from
+/// before it starts the case afresh.
+pub const UNRESUMED_CHECKPOINT: &str = "checkpoint.unresumed.h5";
+
 /// Prepares and runs one case inside a rayon pool of `case.numerics.threads` threads; returns
 /// the run's outcome and whether it resumed.
 #[allow(clippy::too_many_arguments)]
@@ -544,8 +548,13 @@ fn run_case_in_pool(
             match crate::run::prepare(case.clone(), &label, Some(&anchor), dir, true, verbosity) {
                 Ok(sim) => sim,
                 Err(FvpmError::Input(e)) => {
+                    // Nothing written is lost: a checkpoint this binary cannot read (a newer
+                    // format, another case) is kept beside the fresh run instead of overwritten.
+                    let kept = dir.join(UNRESUMED_CHECKPOINT);
+                    let moved = std::fs::rename(dir.join("checkpoint.h5"), &kept).is_ok();
                     if opts.verbosity >= 0 {
-                        log_line!("{}: {}: cannot resume ({e}); starting it fresh", process_label(opts), sc.name);
+                        let note = if moved { format!("; kept as {}", kept.display()) } else { String::new() };
+                        log_line!("{}: {}: cannot resume ({e}); starting it fresh{note}", process_label(opts), sc.name);
                     }
                     resumed = false;
                     crate::run::prepare(case.clone(), &label, Some(&anchor), dir, false, verbosity)?
