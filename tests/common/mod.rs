@@ -1,5 +1,7 @@
 //! Builders shared by the integration tests.
 #![allow(dead_code)]
+pub mod hertz;
+
 use fvpm::contact::ContactParams;
 use fvpm::material::{library, Material, ModelName};
 use fvpm::math::Vec3;
@@ -58,6 +60,8 @@ pub struct ContactProbe {
     pub t_off: f64,
     pub f_peak: f64,
     pub steps: usize,
+    /// When set, every step's (time s, sphere centre z m, normal force N) while in contact.
+    pub history: Option<Vec<(f64, f64, f64)>>,
 }
 
 impl fvpm::run::RunObserver for ContactProbe {
@@ -72,6 +76,9 @@ impl fvpm::run::RunObserver for ContactProbe {
             self.t_on.get_or_insert(t - info.dt);
             self.t_off = t;
             self.f_peak = self.f_peak.max(info.contact_force.norm());
+            if let (Some(h), Some(sp)) = (self.history.as_mut(), sim.state.world.sphere.as_ref()) {
+                h.push((t, sp.position.z, info.contact_force.norm()));
+            }
         }
         Ok(())
     }
