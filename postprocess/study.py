@@ -68,6 +68,7 @@ class Run:
         self.status = row["status"]
         self.params: dict = {}
         self.summary: dict = {}
+        self.cfl = None
         case_toml = case_dir / "case.toml"
         if case_toml.is_file():
             c = tomllib.loads(case_toml.read_text())
@@ -76,6 +77,8 @@ class Run:
             dmg = c.get("material", {}).get("johnson-cook", {}).get("damage", {})
             self.params[sp.D2] = dmg.get("d2", defaults.get("d2"))
             self.params[sp.D3] = dmg.get("d3", defaults.get("d3"))
+            # The acoustic CFL the run used (0.3 before issue 16's validation, 0.45 after).
+            self.cfl = c.get("numerics", {}).get("cfl")
         summary = case_dir / "summary.json"
         if summary.is_file():
             try:
@@ -328,20 +331,21 @@ FIGURE_TEXT = {
 
 def run_rows(runs: list[Run]) -> list[str]:
     lines = ["| study | case | status | rate (mg/g) | ± 95 % | steady | from impact | impacts | removed mass (µg) "
-             "| crater depth (µm) | wall time (h) |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| crater depth (µm) | wall time (h) | CFL |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
         s = r.summary
         wall = s.get("wall_time_s")
         eroded = s.get("eroded_mass_kg")
         depth = s.get("crater_depth_m")
-        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
             r.study, r.case, r.status,
             r.row.get("erosion_rate_mg_per_g", "") and f"{r.num('erosion_rate_mg_per_g'):.3g}",
             r.row.get("erosion_rate_ci95_mg_per_g", "") and f"{r.num('erosion_rate_ci95_mg_per_g'):.2g}",
             r.row.get("steady", ""), r.row.get("steady_from_impact", ""), r.row.get("n_impacts", ""),
             "" if eroded is None else f"{eroded * 1e9:.3g}",
             "" if depth is None else f"{depth * 1e6:.3g}",
-            "" if wall is None else f"{wall / 3600:.2f}"))
+            "" if wall is None else f"{wall / 3600:.2f}",
+            "" if r.cfl is None else f"{r.cfl:g}"))
     return lines
 
 
@@ -358,6 +362,9 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         "Leguizamón et al. 2016 (method.md §0) at the default resolution (5.3 µm, 3 levels), 55 m/s unless",
         "stated, translating erodents, eroded mass = mass of the removed particles, each run until its",
         "erosion curve is steady (`steady.early_stop`, at most 200 impacts; cases/study/base.toml).",
+        "The acoustic CFL is 0.45 since issue 16's validation (rate, restitution and peak force within",
+        "their scatter of 0.3's on 3 seeds × 60 impacts, BENCHMARKS.md); runs completed at 0.3 before",
+        "are kept, and the run table gives each run's CFL.",
         f"Runs: {len(runs)} listed, {done} completed ({steady} steady); the others are pending or running",
         "and are never plotted. `scripts/reproduce-study` continues them.",
         "",

@@ -67,7 +67,8 @@ fn allocations_during_impact(tolerance: f64, warm: usize, steps: usize) -> (u64,
         p.fixed[i] = p.position[i].z < 0.5 * dx;
     }
     // A thin skin (0.05 Δx) so that the counted window contains neighbour rebuilds.
-    let params = SolverParams { geometry_tolerance: tolerance, skin_fraction: 0.05, ..Default::default() };
+    // CFL 0.3 so that the 120 steps stay inside the contact (at the default 0.45 it ends sooner).
+    let params = SolverParams { geometry_tolerance: tolerance, skin_fraction: 0.05, cfl: 0.3, ..Default::default() };
     let (mut w, mut s) = setup(p, mat.clone(), params, contact_for(&mat, 100.0, 0.5));
     // A 40 µm sphere just touching the top face at its centre, 50 m/s oblique: contact,
     // friction and yield from the first steps, and enough motion to trigger rebuilds.

@@ -196,7 +196,9 @@ impl Default for Erodent {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Numerics {
-    /// Courant number of the acoustic time step Δt = cfl·Δx/(c_L + v), in (0, 1] [0.3].
+    /// Courant number of the acoustic time step Δt = cfl·Δx/(c_L + v), in (0, 1] [0.45].
+    /// 0.45 takes 1.44× fewer steps than 0.3 with the erosion rate, restitution and peak force
+    /// within their scatter over 3 seeds × 60 impacts (BENCHMARKS.md "Time-step validation").
     pub cfl: f64,
     /// Steps between frames of `fields.vtkhdf`; 0 = one frame at the end of each impact \[0\].
     pub output_interval: u64,
@@ -208,7 +210,7 @@ pub struct Numerics {
     /// Safety factor C_c of the contact limit `Δt ≤ C_c · 2√(mᵢ/kᵢ)` (explicit stability of a
     /// particle on its Hertz-penalty spring, kᵢ = dfₙ/dδ), in (0, 1] \[0.6\]. Measured on the
     /// standard case (BENCHMARKS.md): 0.6 instead of 0.3 takes 18 % fewer steps per impact and
-    /// moves restitution and peak force by < 0.02 %.
+    /// moves restitution and peak force by < 0.02 %; 0.9 raised the mean peak force by 15 %.
     pub contact_cfl: f64,
     /// Time-out of one impact, s, > 0 [1.0e-6].
     pub max_impact_time: f64,
@@ -243,10 +245,10 @@ pub struct Numerics {
 impl Default for Numerics {
     fn default() -> Self {
         Numerics {
-            cfl: 0.3,
+            cfl: crate::solver::DEFAULT_CFL,
             output_interval: 0,
             penalty_factor: 100.0,
-            contact_cfl: 0.6,
+            contact_cfl: crate::solver::DEFAULT_CONTACT_CFL,
             max_impact_time: 1.0e-6,
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,

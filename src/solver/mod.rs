@@ -34,7 +34,7 @@ pub mod time_step;
 mod workspace;
 
 pub use outcome::{StageTimes, StepError, StepInfo};
-pub use params::SolverParams;
+pub use params::{SolverParams, DEFAULT_CFL, DEFAULT_CONTACT_CFL};
 pub use state::{EnergyBook, FailureRecord, World};
 pub use workspace::Workspace;
 

@@ -3,12 +3,24 @@
 use super::ale::AleParams;
 use crate::math::Vec3;
 
+/// Default acoustic CFL number, shared by the case's `numerics.cfl` and [`SolverParams`]. 0.45
+/// instead of 0.3 (issue 16): 1.44× fewer steps per impact; on the coarse validation case
+/// (45°, 60 impacts, 3 seeds) the erosion rate, the mean restitution and the mean peak force
+/// stay within their scatter (BENCHMARKS.md "Time-step validation"). The erosion-20 case is
+/// stable up to 0.8 and blows up at 1.0.
+pub const DEFAULT_CFL: f64 = 0.45;
+
+/// Default safety factor of the contact limit on Δt, shared by `numerics.contact_cfl` and
+/// [`SolverParams`]. 0.9 instead of 0.6 raised the mean peak force by 15 % (3.2 standard errors)
+/// on the validation case, so it stays at 0.6.
+pub const DEFAULT_CONTACT_CFL: f64 = 0.6;
+
 /// Numerical parameters of the solver, with documented defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverParams {
-    /// Acoustic CFL number C in `Δt = C min Δxᵢ/(c_L + |uᵢ|)`. Default 0.3.
+    /// Acoustic CFL number C in `Δt = C min Δxᵢ/(c_L + |uᵢ|)`. Default [`DEFAULT_CFL`].
     pub cfl: f64,
-    /// Safety factor on the contact limit `2√(mᵢ/kᵢ)`. Default 0.6 (the case default).
+    /// Safety factor on the contact limit `2√(mᵢ/kᵢ)`. Default [`DEFAULT_CONTACT_CFL`].
     pub contact_cfl: f64,
     /// Verlet skin as a fraction of the finest spacing. Default 0.3.
     pub skin_fraction: f64,
@@ -46,8 +58,8 @@ pub struct SolverParams {
 impl Default for SolverParams {
     fn default() -> Self {
         SolverParams {
-            cfl: 0.3,
-            contact_cfl: 0.6,
+            cfl: DEFAULT_CFL,
+            contact_cfl: DEFAULT_CONTACT_CFL,
             skin_fraction: 0.3,
             reconstruct: true,
             curvature_clip: 1.0,
