@@ -125,21 +125,30 @@ fn jobs_do_not_change_the_table_and_resume_skips_finished_cases() {
     }
 }
 
-#[test]
-fn a_case_stopped_mid_run_resumes_to_the_uninterrupted_result() {
-    let (sweep_path, out1) = reference();
+/// Runs only case `k` of the tiny sweep (rank k of 4 processes) into a fresh `name` folder,
+/// stopped after `steps` steps; returns the sweep, the options (step limit still set) and the
+/// case folder.
+fn stopped_case(name: &str, k: usize, steps: u64) -> (fvpm::case::sweep::Sweep, SweepOptions, PathBuf) {
+    let (sweep_path, _) = reference();
     let sweep = load_sweep(sweep_path).unwrap();
-    let dir = scratch("stop");
-    let out = dir.join("out");
-    // Only case 2 (rank 2 of 4 processes), stopped after 60 of its ~150 steps.
+    let out = scratch(name).join("out");
     let mut opts = SweepOptions::new(&out, sweep_path, 1);
     opts.verbosity = -1;
-    (opts.rank, opts.size) = (2, 4);
-    opts.max_steps_per_case = Some(60);
+    (opts.rank, opts.size) = (k, 4);
+    opts.max_steps_per_case = Some(steps);
     let report = run_sweep(&sweep, &opts).unwrap();
-    assert_eq!(report.outcomes[2], CaseOutcome::Interrupted);
-    assert!(report.outcomes.iter().enumerate().all(|(k, o)| k == 2 || *o == CaseOutcome::NotRun));
-    let case_dir = out.join(&sweep.cases[2].name);
+    assert_eq!(report.outcomes[k], CaseOutcome::Interrupted);
+    assert!(report.outcomes.iter().enumerate().all(|(j, o)| j == k || *o == CaseOutcome::NotRun));
+    let case_dir = out.join(&sweep.cases[k].name);
+    (sweep, opts, case_dir)
+}
+
+#[test]
+fn a_case_stopped_mid_run_resumes_to_the_uninterrupted_result() {
+    let (_, out1) = reference();
+    // Only case 2, stopped after 60 of its ~150 steps.
+    let (sweep, mut opts, case_dir) = stopped_case("stop", 2, 60);
+    let out = opts.out_dir.clone();
     assert!(case_dir.join("checkpoint.h5").is_file());
     let csv = read(&out.join("sweep.csv"));
     let rows: Vec<&str> = csv.lines().skip(1).collect();
@@ -269,4 +278,20 @@ fn a_checkpoint_that_cannot_be_resumed_is_kept_and_the_case_starts_afresh() {
     assert_eq!(std::fs::read(&kept).unwrap(), junk, "the unreadable checkpoint was not kept");
     let name = &sweep.cases[1].name;
     assert_eq!(read(&case_dir.join("impacts.csv")), read(&out1.join(name).join("impacts.csv")));
+}
+
+#[test]
+fn a_run_resumed_with_changed_settings_keeps_the_case_its_impacts_ran_with() {
+    // Case 0 stopped after 40 steps, with its checkpoint.
+    let (sweep, _, case_dir) = stopped_case("changed", 0, 40);
+    let before = read(&case_dir.join("case.toml"));
+    // Resumed with another CFL: it goes on, and the old case file is kept beside the new one.
+    let mut case = sweep.cases[0].case.clone();
+    case.numerics.cfl = 0.2;
+    let sim = fvpm::run::prepare(case, "changed", None, &case_dir, true, -1).expect("the resume is accepted");
+    // (An interrupted impact restarts from its checkpointed beginning, so the state has no
+    // steps here; what matters is that the resume was accepted and recorded.)
+    drop(sim);
+    assert_eq!(read(&case_dir.join(fvpm::run::setup::PREVIOUS_CASE_FILE)), before);
+    assert!(read(&case_dir.join("case.toml")).contains("cfl = 0.2"));
 }

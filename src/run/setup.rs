@@ -259,6 +259,36 @@ pub fn contact_params(case: &ResolvedCase, mat: &Material) -> ContactParams {
     }
 }
 
+/// Where a resumed run keeps the `case.toml` its checkpointed impacts ran with, when it goes on
+/// with a changed case.
+pub const PREVIOUS_CASE_FILE: &str = "case.previous.toml";
+
+/// The dotted keys whose values differ between two resolved case files (`old → new`), sorted
+/// by key, leaving out `numerics.threads` (results do not depend on it);
+/// unparsable text gives no keys.
+pub fn changed_keys(old: &str, new: &str) -> Vec<String> {
+    fn walk(old: Option<&toml::Value>, new: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+        match (old, new) {
+            (Some(toml::Value::Table(o)), toml::Value::Table(n)) => {
+                for (k, v) in n {
+                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    walk(o.get(k), v, &key, out);
+                }
+            }
+            (Some(o), n) if o == n => {}
+            _ if prefix == "numerics.threads" => {}
+            (o, n) => out.push(match o {
+                Some(o) => format!("{prefix} {o} → {n}"),
+                None => format!("{prefix} (new) → {n}"),
+            }),
+        }
+    }
+    let (Ok(o), Ok(n)) = (old.parse::<toml::Table>(), new.parse::<toml::Table>()) else { return Vec::new() };
+    let mut out = Vec::new();
+    walk(Some(&toml::Value::Table(o)), &toml::Value::Table(n), "", &mut out);
+    out
+}
+
 /// Builds the simulation (fresh, or resumed from `out_dir/checkpoint.h5`).
 pub fn prepare(
     case: ResolvedCase,
@@ -316,7 +346,27 @@ pub fn prepare(
     let extent = fresh.position.iter().map(|x| x.norm()).fold(0.0, f64::max);
     solver.domain_radius = 10.0 * extent.max(1e-9);
     let text = case.to_toml_string()?;
-    crate::io::atomic::write_atomic(&out_dir.join("case.toml"), text.as_bytes())?;
+    let case_file = out_dir.join("case.toml");
+    if resume {
+        // A resumed run continues with the case it is given now; if that differs from the one
+        // the checkpointed impacts ran with, say which keys changed and keep the old file.
+        if let Ok(before) = std::fs::read_to_string(&case_file) {
+            let changed = changed_keys(&before, &text);
+            if !changed.is_empty() {
+                let kept = out_dir.join(PREVIOUS_CASE_FILE);
+                let _ = std::fs::rename(&case_file, &kept);
+                if verbosity >= 0 {
+                    eprintln!(
+                        "{case_label}: warning: resuming with changed settings ({}); the impacts before the \
+                         checkpoint ran with the old ones, kept in {}",
+                        changed.join(", "),
+                        kept.display()
+                    );
+                }
+            }
+        }
+    }
+    crate::io::atomic::write_atomic(&case_file, text.as_bytes())?;
     let points = impacts::impact_points(case.erodent.seed, case.erodent.impacts as usize, case.erodent.spot_diameter);
     Ok(Simulation {
         case,
@@ -368,4 +418,21 @@ fn check_checkpoint_matches_case(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::changed_keys;
+
+    #[test]
+    fn changed_keys_names_each_differing_dotted_key_with_both_values() {
+        let old = "[numerics]\ncfl = 0.3\nthreads = 2\n[erodent]\nimpacts = 40\n";
+        let new = "[numerics]\ncfl = 0.45\nthreads = 1\n[erodent]\nimpacts = 40\nseed = 2\n";
+        assert_eq!(
+            changed_keys(old, new),
+            vec!["erodent.seed (new) → 2".to_owned(), "numerics.cfl 0.3 → 0.45".to_owned()]
+        );
+        assert!(changed_keys(new, new).is_empty());
+        assert!(changed_keys("not = [toml", new).is_empty());
+    }
 }
