@@ -114,8 +114,7 @@ pub fn hertz_impact(s: &HertzSetup, name: &str) -> HertzResult {
     case.target.fine_width = s.fine_width_radii * a;
     let spec = fvpm::run::setup::target_spec(&case);
     let depth = spec.boxes().depth.last().copied().expect("levels");
-    let mut probe = ContactProbe::default();
-    probe.history = Some(Vec::new());
+    let mut probe = ContactProbe { history: Some(Vec::new()), ..Default::default() };
     let (recs, n) = run_impacts(case, name, &mut probe);
     let history = probe.history.take().unwrap_or_default();
     let offset = surface_offset(&history, 4.0 / 3.0 * e_star * rs.sqrt());
