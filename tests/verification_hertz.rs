@@ -7,16 +7,18 @@
 //! The impacts run through the real impact loop (`Simulation::run_with`, a contact probe as its
 //! observer).
 //!
-//! What sets the error (issue 15 item 10, docs/verification.md "Hertz contact"):
+//! What sets the error (issue 15 item 10; docs/verification-runs.md, "Hertz contact with
+//! resolution and block depth"):
 //! - **the block's depth**: a block H deep on a fixed bottom is stiffer than the half-space, by
-//!   an amount that falls as a/H; the lattice's boxes are counted in spacings, so at a fixed
+//!   an amount that falls as the block deepens (F_max +3.6 % at 14.7 a, −0.5 % at 32 a); the
+//!   lattice's boxes are counted in spacings, so at a fixed
 //!   number of levels and buffer layers a finer contact (a/Δx up) sits on a *shallower* block
 //!   (H/a down) — that is why the error did not fall with a/Δx at three levels;
 //! - **the surface layer**: at the same force the sphere's approach is shorter than Hertz's by
-//!   an offset δ₀ ≈ 0.017 Δx, the same through the loading (measured at a/Δx = 3, 4, 5): the
+//!   an offset δ₀ ≈ 0.017–0.022 Δx, the same through the loading (a/Δx = 3 to 8): the
 //!   caps of the surface particles' supports, above their centres, carry the contact pressure
 //!   without deforming. The force–approach curve is Hertz's shifted by δ₀ (peak force within
-//!   0.5 %), and the contact time loses about 2δ₀/v, ≈ −10 % · Δx/a: it falls at first order;
+//!   0.5 %), and the contact time loses about 2δ₀/v: −3.2 %, −2.1 %, −0.7 % at a/Δx = 3, 5, 8;
 //! - the penalty factor: 1000 instead of 100 moves t_c by −0.7 % and F_max by +0.2 %.
 mod common;
 use common::hertz::{hertz_impact, HertzSetup};
