@@ -254,10 +254,10 @@ impl Default for Numerics {
             relaxation_damping: 0.0,
             relaxation_energy_fraction: 1.0e-4,
             geometry_tolerance: 0.002,
-            ale_shift: 0.0,
-            ale_distortion: 0.02,
+            ale_shift: crate::solver::DEFAULT_ALE.shift,
+            ale_distortion: crate::solver::DEFAULT_ALE.distortion,
             threads: 0,
-            stress_reconstruction: 1.0,
+            stress_reconstruction: crate::solver::DEFAULT_CURVATURE_CLIP,
         }
     }
 }

@@ -34,7 +34,7 @@ pub mod time_step;
 mod workspace;
 
 pub use outcome::{StageTimes, StepError, StepInfo};
-pub use params::{SolverParams, DEFAULT_CFL, DEFAULT_CONTACT_CFL};
+pub use params::{SolverParams, DEFAULT_ALE, DEFAULT_CFL, DEFAULT_CONTACT_CFL, DEFAULT_CURVATURE_CLIP};
 pub use state::{EnergyBook, FailureRecord, World};
 pub use workspace::Workspace;
 

@@ -15,6 +15,14 @@ pub const DEFAULT_CFL: f64 = 0.45;
 /// on the validation case, so it stays at 0.6.
 pub const DEFAULT_CONTACT_CFL: f64 = 0.6;
 
+/// Default clip κ of the curvature correction of the central traction, shared by
+/// `numerics.stress_reconstruction` and [`SolverParams::curvature_clip`].
+pub const DEFAULT_CURVATURE_CLIP: f64 = 1.0;
+
+/// Default ALE parameters (Lagrangian: no shift; threshold 0.02 Δx), shared by
+/// `numerics.ale_shift` / `numerics.ale_distortion` and [`SolverParams::ale`].
+pub const DEFAULT_ALE: AleParams = AleParams { shift: 0.0, distortion: 0.02 };
+
 /// Numerical parameters of the solver, with documented defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverParams {
@@ -62,13 +70,13 @@ impl Default for SolverParams {
             contact_cfl: DEFAULT_CONTACT_CFL,
             skin_fraction: 0.3,
             reconstruct: true,
-            curvature_clip: 1.0,
+            curvature_clip: DEFAULT_CURVATURE_CLIP,
             min_moment_det: 0.05,
             gravity: Vec3::new(0.0, 0.0, -9.81),
             boundary_damping: 0.0,
             geometry_tolerance: 0.0,
             velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
-            ale: AleParams { shift: 0.0, distortion: 0.02 },
+            ale: DEFAULT_ALE,
             connection_area_fraction: 0.07,
         }
     }
