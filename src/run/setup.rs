@@ -354,13 +354,15 @@ pub fn prepare(
             let changed = changed_keys(&before, &text);
             if !changed.is_empty() {
                 let kept = out_dir.join(PREVIOUS_CASE_FILE);
-                let _ = std::fs::rename(&case_file, &kept);
+                let where_kept = match std::fs::rename(&case_file, &kept) {
+                    Ok(()) => format!("kept in {}", kept.display()),
+                    Err(e) => format!("which could not be kept ({e})"),
+                };
                 if verbosity >= 0 {
                     eprintln!(
                         "{case_label}: warning: resuming with changed settings ({}); the impacts before the \
-                         checkpoint ran with the old ones, kept in {}",
-                        changed.join(", "),
-                        kept.display()
+                         checkpoint ran with the old ones, {where_kept}",
+                        changed.join(", ")
                     );
                 }
             }
