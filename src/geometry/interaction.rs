@@ -93,8 +93,10 @@ pub struct ArcScratch {
 pub struct SphereOutput<'a> {
     /// Γ_ij for each neighbour slot (i = neighbour), m².
     pub gamma: &'a mut [Vec3],
-    /// S_ij for each neighbour slot, m².
-    pub scalar: &'a mut [f64],
+    /// S_ij for each neighbour slot, m²; `None` skips the scalar twins (and `S_jj`), which only
+    /// exact volumes need: the scalar area of an arc is then integrated only where the arc
+    /// bounds the free surface, for `Aᵇ_j`. Γ, βᵇ and `Aᵇ` are bitwise the same either way.
+    pub scalar: Option<&'a mut [f64]>,
 }
 
 /// Sums for the sphere itself.
@@ -205,16 +207,17 @@ pub fn process_sphere(
     scratch: &mut ArcScratch,
     out: SphereOutput<'_>,
 ) -> SphereSelf {
+    let SphereOutput { gamma: out_gamma, scalar: mut out_scalar } = out;
     let h = radius;
     let h2 = h * h;
     scratch.circles.clear();
     scratch.full.clear();
     scratch.crossings.clear();
-    for g in out.gamma.iter_mut() {
+    for g in out_gamma.iter_mut() {
         *g = Vec3::zeros();
     }
-    for s in out.scalar.iter_mut() {
-        *s = 0.0;
+    if let Some(sc) = out_scalar.as_deref_mut() {
+        sc.fill(0.0);
     }
     let mut s_full = 0.0;
     for (slot, ((xk, hk), wk)) in nbr_pos.zip(nbr_radius).zip(nbr_weight).enumerate() {
@@ -356,22 +359,29 @@ pub fn process_sphere(
                 }
             }
             let va = arc_vector_area(&ck, e1, e2);
-            let sa = arc_scalar_area(&kc, e1, e2);
+            // The scalar area (three of the arc's four transcendental calls) is needed for the
+            // scalar twins, or for the free area where the arc bounds the free surface.
+            let sa = if out_scalar.is_some() || s0 == 0.0 { arc_scalar_area(&kc, e1, e2) } else { 0.0 };
             // σ⁻σ⁺ on the cap side (inside B_k) and on the far side.
             let f_in = 1.0 / ((s0 + ck.w + wj) * (s0 + ck.w));
             let f_out = if s0 > 0.0 { 1.0 / ((s0 + wj) * s0) } else { 0.0 };
             let diff = wj * (f_in - f_out);
             for &la in scratch.covered.iter() {
                 let cl = &scratch.circles[la as usize];
-                out.gamma[cl.slot as usize] -= va * (cl.w * diff);
-                out.scalar[cl.slot as usize] -= sa * (cl.w * diff);
+                out_gamma[cl.slot as usize] -= va * (cl.w * diff);
             }
             full_gamma_unit -= va * diff;
-            full_scalar_unit -= sa * diff;
             let fk = ck.w * wj * f_in;
-            out.gamma[ck.slot as usize] -= va * fk;
-            out.scalar[ck.slot as usize] -= sa * fk;
-            res.self_scalar += wj * (1.0 / (s0 + ck.w + wj) - 1.0 / (s0 + wj)) * sa;
+            out_gamma[ck.slot as usize] -= va * fk;
+            if let Some(sc) = out_scalar.as_deref_mut() {
+                for &la in scratch.covered.iter() {
+                    let cl = &scratch.circles[la as usize];
+                    sc[cl.slot as usize] -= sa * (cl.w * diff);
+                }
+                full_scalar_unit -= sa * diff;
+                sc[ck.slot as usize] -= sa * fk;
+                res.self_scalar += wj * (1.0 / (s0 + ck.w + wj) - 1.0 / (s0 + wj)) * sa;
+            }
             if s0 == 0.0 {
                 res.boundary_vector -= va;
                 res.boundary_area -= sa;
@@ -389,20 +399,25 @@ pub fn process_sphere(
         }
     }
     let area = 4.0 * PI * h2;
-    res.self_scalar += wj / (s_pole + wj) * area;
     if s_pole == 0.0 {
         res.boundary_area += area;
-    } else {
-        let g_unit = -wj / ((s_pole + wj) * s_pole) * area;
-        for &la in scratch.covered.iter() {
-            let cl = &scratch.circles[la as usize];
-            out.scalar[cl.slot as usize] += cl.w * g_unit;
-        }
-        full_scalar_unit += g_unit;
     }
     for &(slot, wi) in scratch.full.iter() {
-        out.gamma[slot as usize] += full_gamma_unit * wi;
-        out.scalar[slot as usize] += full_scalar_unit * wi;
+        out_gamma[slot as usize] += full_gamma_unit * wi;
+    }
+    if let Some(sc) = out_scalar {
+        res.self_scalar += wj / (s_pole + wj) * area;
+        if s_pole != 0.0 {
+            let g_unit = -wj / ((s_pole + wj) * s_pole) * area;
+            for &la in scratch.covered.iter() {
+                let cl = &scratch.circles[la as usize];
+                sc[cl.slot as usize] += cl.w * g_unit;
+            }
+            full_scalar_unit += g_unit;
+        }
+        for &(slot, wi) in scratch.full.iter() {
+            sc[slot as usize] += full_scalar_unit * wi;
+        }
     }
     res
 }

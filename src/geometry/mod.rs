@@ -38,9 +38,10 @@ pub struct Geometry {
     /// `gamma_in[s] = gamma_on[mirror[s]] = Γᵢⱼ` for slot `s = (i, j)` (m²): the same values as
     /// the mirror slots, stored in row order for the passes over a row.
     pub gamma_in: Vec<Vec3>,
-    /// `S_{n o}` per CSR slot (m²): scalar twin of `gamma_on`, used for exact volumes.
+    /// `S_{n o}` per CSR slot (m²): scalar twin of `gamma_on`, used for exact volumes; current
+    /// after [`Geometry::compute`], not maintained by [`Geometry::compute_vectors`].
     pub scalar_on: Vec<f64>,
-    /// `S_oo = ∫_{∂B_o} w_o/σ⁻ dS` per particle (m²).
+    /// `S_oo = ∫_{∂B_o} w_o/σ⁻ dS` per particle (m²); maintained as `scalar_on`.
     pub self_scalar: Vec<f64>,
     /// Free-surface vector βᵇᵢ per particle (m²).
     pub boundary_vector: Vec<Vec3>,
@@ -61,6 +62,20 @@ impl Geometry {
     /// sphere count: the deformed spheres of an impact sit in one block of indices, which a
     /// split of the index range would hand to a single thread.
     pub fn compute(&mut self, x: &[Vec3], h: &[f64], w: &[f64], nb: &NeighbourCsr, subset: Option<&[u32]>) {
+        self.evaluate(x, h, w, nb, subset, true);
+    }
+
+    /// Re-evaluates Γ, βᵇ and Aᵇ of the spheres in `subset` (as [`Geometry::compute`], bitwise
+    /// the same values) but not the scalar twins `S` and `S_jj`, which only the exact volumes of
+    /// [`Geometry::volumes_into`] read: between full evaluations the solver's volumes follow
+    /// `dVᵢ/dt` instead, so the amortised refresh skips three of the four transcendental calls
+    /// of every interior arc. `scalar_on` and `self_scalar` of these spheres are left stale:
+    /// call [`Geometry::compute`] on all spheres before [`Geometry::volumes_into`].
+    pub fn compute_vectors(&mut self, x: &[Vec3], h: &[f64], w: &[f64], nb: &NeighbourCsr, subset: &[u32]) {
+        self.evaluate(x, h, w, nb, Some(subset), false);
+    }
+
+    fn evaluate(&mut self, x: &[Vec3], h: &[f64], w: &[f64], nb: &NeighbourCsr, subset: Option<&[u32]>, scalars: bool) {
         let n = x.len();
         let m = nb.index.len();
         self.gamma_on.resize(m, Vec3::zeros());
@@ -96,11 +111,13 @@ impl Geometry {
                     idx.iter().map(|&k| w[k as usize]),
                     &tol,
                     &mut scratch,
-                    SphereOutput { gamma: gs, scalar: sc },
+                    SphereOutput { gamma: gs, scalar: scalars.then_some(sc) },
                 )
             });
             unsafe {
-                ss.write(j, res.self_scalar);
+                if scalars {
+                    ss.write(j, res.self_scalar);
+                }
                 bv.write(j, res.boundary_vector);
                 ba.write(j, res.boundary_area);
                 ar.write(j, res.arcs);

@@ -20,7 +20,6 @@ pub(super) struct Amortisation {
     /// [`crate::neighbours::NeighbourSearch::exact_generation`] of `prev`.
     pub(super) prev_generation: u64,
     pub(super) prev_gamma: Vec<Vec3>,
-    pub(super) prev_scalar: Vec<f64>,
     pub(super) prev_rel: Vec<Vec3>,
     pub(super) mask: Vec<bool>,
     /// The spheres to re-evaluate this step (ascending), from `mask`.
@@ -85,31 +84,23 @@ pub(super) fn refresh(
     if !same {
         // Carry the values of rows whose neighbour set is unchanged into the new slots.
         std::mem::swap(&mut am.prev_gamma, &mut geometry.gamma_on);
-        std::mem::swap(&mut am.prev_scalar, &mut geometry.scalar_on);
+        // The scalar twins are not carried: the amortised refresh does not maintain them
+        // (`Geometry::compute_vectors`).
         std::mem::swap(&mut am.prev_rel, &mut am.rel_ref);
         geometry.gamma_on.resize(nb.index.len(), Vec3::zeros());
-        geometry.scalar_on.resize(nb.index.len(), 0.0);
         am.rel_ref.resize(nb.index.len(), Vec3::zeros());
         {
             let g = SyncSlice::new(&mut geometry.gamma_on);
-            let sc = SyncSlice::new(&mut geometry.scalar_on);
             let rr = SyncSlice::new(&mut am.rel_ref);
-            let (prev, pg, ps, pr) = (&am.prev, &am.prev_gamma, &am.prev_scalar, &am.prev_rel);
+            let (prev, pg, pr) = (&am.prev, &am.prev_gamma, &am.prev_rel);
             am.mask.par_iter_mut().enumerate().with_min_len(64).for_each(|(j, m)| {
                 let new = nb.range(j);
                 let old = prev.range(j);
                 *m = nb.index[new.clone()] != prev.index[old.clone()];
                 if !*m {
-                    // SAFETY: row j owns its slots `new` in the three arrays.
-                    let (gs, ss, rs) = unsafe {
-                        (
-                            g.slice_mut(new.start, new.end),
-                            sc.slice_mut(new.start, new.end),
-                            rr.slice_mut(new.start, new.end),
-                        )
-                    };
+                    // SAFETY: row j owns its slots `new` in both arrays.
+                    let (gs, rs) = unsafe { (g.slice_mut(new.start, new.end), rr.slice_mut(new.start, new.end)) };
                     gs.copy_from_slice(&pg[old.clone()]);
-                    ss.copy_from_slice(&ps[old.clone()]);
                     rs.copy_from_slice(&pr[old]);
                 }
             });
@@ -135,7 +126,7 @@ pub(super) fn refresh(
     }
     am.list.clear();
     am.list.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
-    geometry.compute(x, &p.support_radius, weights, nb, Some(&am.list));
+    geometry.compute_vectors(x, &p.support_radius, weights, nb, &am.list);
     if !same {
         // The carried rows moved to new slots: their mirror copies must follow.
         geometry.sync_gamma_in(nb, None);
