@@ -40,10 +40,17 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 
-/// The three constitutive model names accepted by `target.model`, in the order of the study
-/// (linear hardening, Cowper-Symonds, Johnson-Cook). They match the kebab-case serde names of the
-/// material module's model enum.
-pub const MODEL_NAMES: [&str; 3] = ["linear-hardening", "cowper-symonds", "johnson-cook"];
+/// The constitutive model names accepted by `target.model`, in the order of the study (linear
+/// hardening, Cowper-Symonds, Johnson-Cook): [`crate::material::ModelName::as_str`] of every model.
+pub const MODEL_NAMES: [&str; crate::material::ModelName::ALL.len()] = {
+    let mut out = [""; crate::material::ModelName::ALL.len()];
+    let mut k = 0;
+    while k < out.len() {
+        out[k] = crate::material::ModelName::ALL[k].as_str();
+        k += 1;
+    }
+    out
+};
 
 /// The built-in quickstart case (`cases/quickstart.toml`), run by `fvpm run` without a case file.
 pub const QUICKSTART: &str = include_str!("../../cases/quickstart.toml");
@@ -117,7 +124,7 @@ impl Default for Target {
     fn default() -> Self {
         Target {
             material: "ti-6al-4v".to_owned(),
-            model: "johnson-cook".to_owned(),
+            model: crate::material::ModelName::JohnsonCook.as_str().to_owned(),
             finest_spacing: 5.3e-6,
             levels: 3,
             kappa: 1.05,

@@ -6,6 +6,7 @@
 
 use super::{fmt_num, ResolvedCase, MODEL_NAMES};
 use crate::error::InputError;
+use crate::material::ModelName;
 
 /// Smallest accepted support radius factor κ = h/Δx. Spheres of radius h centred on a cubic
 /// lattice of spacing Δx cover space only if h ≥ √3/2·Δx ≈ 0.866·Δx (half the cube diagonal);
@@ -66,7 +67,7 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
             ),
         );
     }
-    if !MODEL_NAMES.contains(&t.model.as_str()) {
+    if ModelName::parse(&t.model).is_none() {
         return err("target.model", format!("unknown model {:?}, expected one of {}", t.model, MODEL_NAMES.join(", ")));
     }
     positive(file, "target.finest_spacing", t.finest_spacing)?;

@@ -441,6 +441,18 @@ mod tests {
     }
 
     #[test]
+    fn the_material_schema_has_one_table_per_model_name() {
+        let top = schema("").expect("top-level schema");
+        let tables: Vec<&str> = top.iter().filter(|(_, k, _)| matches!(k, Kind::Table)).map(|(n, _, _)| *n).collect();
+        assert_eq!(tables, ModelName::ALL.map(|m| m.as_str()), "model tables of the schema vs ModelName::ALL");
+        for m in ModelName::ALL {
+            assert!(schema(m.as_str()).is_some(), "{m}: no schema for its table");
+            assert_eq!(ModelName::parse(m.as_str()), Some(m));
+        }
+        assert_eq!(ModelName::parse("johnson_cook"), None);
+    }
+
+    #[test]
     fn shipped_sic_file_loads_elastics_but_rejects_a_strength_model() {
         for model in ModelName::ALL {
             let e = load_material_str(SIC, "materials/sic.toml", model, &toml::Table::new())

@@ -118,13 +118,20 @@ impl ModelName {
     /// Every model, in the study's order.
     pub const ALL: [ModelName; 3] = [ModelName::LinearHardening, ModelName::CowperSymonds, ModelName::JohnsonCook];
 
-    /// Kebab-case name, as in case and material files (also the material-file table name).
-    pub fn as_str(&self) -> &'static str {
+    /// Kebab-case name, as in case and material files (also the material-file table name). The
+    /// one place the names are spelled: case validation, the material schema and the model
+    /// tables' serde names are checked against it (`material::library` tests).
+    pub const fn as_str(&self) -> &'static str {
         match self {
             ModelName::LinearHardening => "linear-hardening",
             ModelName::CowperSymonds => "cowper-symonds",
             ModelName::JohnsonCook => "johnson-cook",
         }
+    }
+
+    /// The model called `name` (kebab-case), if any.
+    pub fn parse(name: &str) -> Option<ModelName> {
+        ModelName::ALL.into_iter().find(|m| m.as_str() == name)
     }
 }
 

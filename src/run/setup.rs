@@ -173,10 +173,7 @@ pub fn expected_steps_per_impact(case: &ResolvedCase, mat: &Material) -> ImpactC
 
 /// Model enum from the case's model name.
 pub fn model_of(case: &ResolvedCase, file: &str) -> Result<ModelName, InputError> {
-    ModelName::ALL
-        .iter()
-        .copied()
-        .find(|m| m.as_str() == case.model_name())
+    ModelName::parse(case.model_name())
         .ok_or_else(|| InputError::new(file, "target.model", format!("unknown model {:?}", case.model_name())))
 }
 

@@ -43,13 +43,19 @@ pub enum Strength {
 }
 
 impl Strength {
-    /// Kebab-case model name, as in material and case files.
-    pub fn model_name(&self) -> &'static str {
+    /// The model this strength law belongs to.
+    pub fn model(&self) -> crate::material::ModelName {
+        use crate::material::ModelName;
         match self {
-            Strength::LinearHardening(_) => "linear-hardening",
-            Strength::CowperSymonds(_) => "cowper-symonds",
-            Strength::JohnsonCook(_) => "johnson-cook",
+            Strength::LinearHardening(_) => ModelName::LinearHardening,
+            Strength::CowperSymonds(_) => ModelName::CowperSymonds,
+            Strength::JohnsonCook(_) => ModelName::JohnsonCook,
         }
+    }
+
+    /// Kebab-case model name, as in material and case files ([`crate::material::ModelName::as_str`]).
+    pub fn model_name(&self) -> &'static str {
+        self.model().as_str()
     }
 }
 
