@@ -39,6 +39,27 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     })
 }
 
+/// [`write_atomic`] for a small record that must not be left stale (the run summary): when the
+/// atomic replacement fails and `path` exists, `path` is overwritten in place instead. On a full
+/// file system the temporary copy gets no blocks, but truncating `path` frees the blocks its
+/// new content of about the same size needs. In that case the write is not atomic (a kill
+/// during it can leave a torn file), which beats a summary that says `running` for a run that
+/// failed. The error returned names both attempts.
+pub fn write_atomic_or_in_place(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
+    match write_atomic(path, bytes) {
+        Ok(()) => Ok(()),
+        Err(atomic) if path.is_file() => {
+            let in_place = OpenOptions::new()
+                .write(true)
+                .truncate(true)
+                .open(path)
+                .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
+            in_place.map_err(|e| IoError::new(path, format!("{atomic}; overwriting it in place failed too: {e}")))
+        }
+        Err(atomic) => Err(atomic),
+    }
+}
+
 /// Atomically replaces (or creates) `path` with a file produced by `writer`.
 ///
 /// `writer` receives the temporary path `<path>.tmp-<pid>` (which does not exist yet) and must
@@ -128,6 +149,21 @@ mod tests {
             .unwrap_or_default();
         v.sort();
         v
+    }
+
+    #[test]
+    fn a_record_that_cannot_be_replaced_atomically_is_overwritten_in_place() {
+        let d = scratch("in-place");
+        let p = d.join("summary.json");
+        // A folder where the temporary file would go makes the atomic path fail, as a full
+        // file system does (no blocks for the temporary copy).
+        fs::create_dir_all(temp_path(&p)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(write_atomic(&p, b"x").is_err());
+        assert!(write_atomic_or_in_place(&p, b"x").is_err(), "nothing to overwrite: the error stands");
+        assert!(!p.exists());
+        fs::write(&p, b"status: running, a longer old record").unwrap_or_else(|e| panic!("{e}"));
+        write_atomic_or_in_place(&p, b"status: failed").unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(fs::read(&p).ok().as_deref(), Some(&b"status: failed"[..]));
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! `NaN`/`inf`/`-inf` in the CSV.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
-use super::atomic::write_atomic;
+use super::atomic::{write_atomic, write_atomic_or_in_place};
 use super::IoError;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -217,7 +217,8 @@ pub fn write_summary(dir: &Path, summary: &Summary) -> Result<(), IoError> {
     let mut text = serde_json::to_string_pretty(summary)
         .map_err(|e| IoError::new(&path, format!("cannot serialise summary: {e}")))?;
     text.push('\n');
-    write_atomic(&path, text.as_bytes())
+    // The summary is the record of why a run stopped: on a full disk it is rewritten in place.
+    write_atomic_or_in_place(&path, text.as_bytes())
 }
 
 /// Reads `dir/summary.json` back.
@@ -228,6 +229,13 @@ pub fn read_summary(dir: &Path) -> Result<Summary, IoError> {
 }
 
 impl Summary {
+    /// The `running` summary a sweep writes into a case folder before it prepares the case: it
+    /// holds the file's blocks, so that a failure on a full disk can overwrite it with the
+    /// reason. Left behind by a killed process it means "start afresh" (no checkpoint).
+    pub fn placeholder(case: &str, model: &str) -> Summary {
+        Summary { status: RunStatus::Running, failure_reason: None, ..Summary::failed_before_start(case, model, "") }
+    }
+
     /// The `failed` summary of a run that stopped before it could write one itself (it could
     /// not be prepared, or it panicked): the reason, the case and model, and zeros elsewhere.
     pub fn failed_before_start(case: &str, model: &str, reason: &str) -> Summary {

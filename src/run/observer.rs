@@ -120,6 +120,9 @@ impl RunFiles {
 
 impl RunObserver for RunFiles {
     fn on_start(&mut self, sim: &Simulation) -> Result<(), FvpmError> {
+        // The summary first: it is small, and once it exists a later failure (a full disk
+        // included) can overwrite it with the reason (`summary::write_summary`).
+        Self::summary(sim, RunStatus::Running, None)?;
         let path = sim.out.fields();
         let w = &sim.state.world;
         self.fields = Some(if path.exists() && w.steps > 0 {

@@ -470,6 +470,13 @@ fn run_one(
         let how = if mode == StartMode::Resume { "resuming from its checkpoint" } else { "starting" };
         log_line!("{tag}: {how} ({threads} threads)");
     }
+    if mode == StartMode::Fresh {
+        // Best effort; a failure to write shows again, with its reason, when the case ends.
+        let _ = std::fs::create_dir_all(&dir).map_err(|e| e.to_string()).and_then(|_| {
+            crate::io::summary::write_summary(&dir, &Summary::placeholder(&case_label(opts, sc), case.model_name()))
+                .map_err(|e| e.to_string())
+        });
+    }
     let start = Instant::now();
     let result = catch_unwind(AssertUnwindSafe(|| run_case_in_pool(sweep, sc, &case, &dir, mode, jobs, opts, stop)));
     let outcome = match result {
@@ -498,7 +505,8 @@ fn run_one(
                 .map_err(|e| e.to_string())
                 .and_then(|_| crate::io::summary::write_summary(&dir, &s).map_err(|e| e.to_string()))
             {
-                log_line!("{tag}: cannot write its failed summary: {e}");
+                // The only record left of why the case failed: said whatever the verbosity.
+                log_line!("{tag}: FAILED ({reason}), and its failed summary cannot be written: {e}");
             }
         }
     }
