@@ -17,7 +17,6 @@ Only completed cases are plotted.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -35,19 +34,12 @@ FAILURE = [
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweep_csv")
-    ap.add_argument("out")
-    ap.add_argument("--logy", action="store_true", help="logarithmic erosion-rate axis")
-    a = ap.parse_args(argv)
+    a = sp.figure_args(__doc__, argv)
     plt = sp.setup_matplotlib()
 
     t = sp.SweepTable(a.sweep_csv)
     t.require(sp.ANGLE)
-    others = [k for k in t.keys if k != sp.ANGLE]
-    groups = sp.group_series(t.rows, sp.ANGLE, others)
-    if not groups:
-        raise SystemExit(f"{a.sweep_csv}: no completed case to plot")
+    groups = sp.completed_series(t, sp.ANGLE)
 
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
     rows = []

@@ -13,7 +13,6 @@ match a known set) — and OUT.csv with the plotted numbers. Only completed case
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -25,21 +24,14 @@ import sweep_plots as sp  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweep_csv")
-    ap.add_argument("out")
-    ap.add_argument("--logy", action="store_true", help="logarithmic erosion-rate axis")
-    a = ap.parse_args(argv)
+    a = sp.figure_args(__doc__, argv)
     plt = sp.setup_matplotlib()
 
     t = sp.SweepTable(a.sweep_csv)
     t.require(sp.ANGLE)
     if sp.D2 not in t.keys and sp.D3 not in t.keys:
         raise SystemExit(f"{a.sweep_csv}: the sweep varies neither {sp.D2} nor {sp.D3}")
-    others = [k for k in t.keys if k != sp.ANGLE]
-    groups = sp.group_series(t.rows, sp.ANGLE, others)
-    if not groups:
-        raise SystemExit(f"{a.sweep_csv}: no completed case to plot")
+    groups = sp.completed_series(t, sp.ANGLE)
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.5), dpi=120)
     rows = []

@@ -11,7 +11,6 @@ plotted numbers. Only completed cases are plotted.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -23,19 +22,12 @@ import sweep_plots as sp  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweep_csv")
-    ap.add_argument("out")
-    ap.add_argument("--logy", action="store_true", help="logarithmic erosion-rate axis")
-    a = ap.parse_args(argv)
+    a = sp.figure_args(__doc__, argv)
     plt = sp.setup_matplotlib()
 
     t = sp.SweepTable(a.sweep_csv)
     t.require(sp.ANGLE, sp.FRICTION)
-    panel_keys = [k for k in t.keys if k not in (sp.ANGLE, sp.FRICTION)]
-    panels = sp.group_series(t.rows, sp.ANGLE, panel_keys)
-    if not panels:
-        raise SystemExit(f"{a.sweep_csv}: no completed case to plot")
+    panels = sp.completed_series(t, sp.ANGLE, exclude=[sp.FRICTION])
     mus = sorted({sp.num(r[sp.FRICTION]) for r in t.rows})
 
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4.5), dpi=120, sharey=True, squeeze=False)

@@ -17,7 +17,6 @@ stdout, one line per series.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -30,11 +29,8 @@ import sweep_plots as sp  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sweep_csv")
-    ap.add_argument("out")
-    ap.add_argument("--confidence", type=float, default=0.95, help="confidence level of the exponent's interval")
-    a = ap.parse_args(argv)
+    a = sp.figure_args(__doc__, argv, logy=False, extra=lambda ap: ap.add_argument(
+        "--confidence", type=float, default=0.95, help="confidence level of the exponent's interval"))
     if not 0.0 < a.confidence < 1.0:
         raise SystemExit(f"--confidence must be in (0, 1), got {a.confidence}")
     plt = sp.setup_matplotlib()
@@ -42,10 +38,7 @@ def main(argv: list[str] | None = None) -> int:
 
     t = sp.SweepTable(a.sweep_csv)
     t.require(sp.VELOCITY)
-    others = [k for k in t.keys if k != sp.VELOCITY]
-    groups = sp.group_series(t.rows, sp.VELOCITY, others)
-    if not groups:
-        raise SystemExit(f"{a.sweep_csv}: no completed case to plot")
+    groups = sp.completed_series(t, sp.VELOCITY)
 
     if not any(sp.num(r["erosion_rate_mg_per_g"]) > 0 for r in t.rows):
         raise SystemExit(f"{a.sweep_csv}: no completed case with a positive erosion rate (nothing to draw on log axes)")

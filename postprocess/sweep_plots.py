@@ -10,6 +10,7 @@ Only rows whose status is ``completed`` are plotted; the others are reported on 
 
 from __future__ import annotations
 
+import argparse
 import csv
 import math
 import sys
@@ -263,3 +264,27 @@ def setup_matplotlib():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def figure_args(doc: str, argv: list[str] | None, logy: bool = True,
+                extra: Callable[[argparse.ArgumentParser], None] | None = None) -> argparse.Namespace:
+    """The arguments of a sweep figure script: SWEEP_CSV OUT, ``--logy`` (when ``logy``) and
+    whatever ``extra`` adds."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sweep_csv")
+    ap.add_argument("out")
+    if logy:
+        ap.add_argument("--logy", action="store_true", help="logarithmic erosion-rate axis")
+    if extra is not None:
+        extra(ap)
+    return ap.parse_args(argv)
+
+
+def completed_series(t: "SweepTable", x_key: str, exclude: Sequence[str] = ()) -> "OrderedDict[str, list[dict]]":
+    """The completed cases of ``t`` grouped into series by its axes other than ``x_key`` and
+    ``exclude``; exits with a message naming the table when there is none."""
+    others = [k for k in t.keys if k != x_key and k not in exclude]
+    groups = group_series(t.rows, x_key, others)
+    if not groups:
+        raise SystemExit(f"{t.path}: no completed case to plot")
+    return groups

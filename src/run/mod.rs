@@ -36,7 +36,7 @@ use crate::math::Vec3;
 use crate::solver::{Solver, World};
 pub use observer::{RunFiles, RunObserver};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -509,17 +509,7 @@ fn finite(v: f64) -> f64 {
     }
 }
 
-/// Prepares (or resumes) the run of `case` into `out_dir`.
-pub fn prepare(
-    case: ResolvedCase,
-    case_label: &str,
-    case_path: Option<&Path>,
-    out_dir: &Path,
-    resume: bool,
-    verbosity: i8,
-) -> Result<Simulation, FvpmError> {
-    setup::prepare(case, case_label, case_path, out_dir, resume, verbosity)
-}
+pub use setup::prepare;
 
 /// The checkpoint's JSON part for a fresh world.
 pub fn fresh_state(world: World) -> RunState {

@@ -286,7 +286,8 @@ pub fn changed_keys(old: &str, new: &str) -> Vec<String> {
     out
 }
 
-/// Builds the simulation (fresh, or resumed from `out_dir/checkpoint.h5`).
+/// Prepares the run of `case` into `out_dir`: builds the simulation, fresh or resumed from
+/// `out_dir/checkpoint.h5`.
 pub fn prepare(
     case: ResolvedCase,
     case_label: &str,

@@ -143,16 +143,7 @@ mod tests {
 
     #[test]
     fn cowper_symonds_slope_matches_central_difference() {
-        let m = table2();
-        let (e, dt) = (0.02, 1e-9);
-        for d in [1e-5, 1e-4, 1e-3] {
-            let h = d * 1e-5;
-            let f = |x: f64| m.flow_stress(e + x, x / dt);
-            let fd = (f(d + h) - f(d - h)) / (2.0 * h);
-            let s = m.flow_stress_slope(e, d, dt);
-            // relative truncation O((h/d)²) = 1e-10 plus round-off eps·σ/h / slope ≲ 1e-8
-            assert!(((fd - s) / s).abs() < 1e-6, "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)");
-        }
+        crate::material::strength::tests::assert_slope_matches_central_difference(&table2());
     }
 
     #[test]

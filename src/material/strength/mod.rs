@@ -105,6 +105,20 @@ pub fn power_law_hardening_slope(b: f64, n: f64, eqps: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// Asserts that `m`'s return-map slope `dσ_y/dΔε̄ᵖ` at ε̄ᵖ = 0.02, Δt = 1 ns, matches a central
+    /// difference of its flow stress (with the rate Δε̄ᵖ/Δt) to 1e-6 relative, for Δε̄ᵖ of 1e-5 to
+    /// 1e-3: truncation O((h/Δ)²) = 1e-10 plus round-off ε·σ/h over the slope, ≲ 1e-8.
+    pub(super) fn assert_slope_matches_central_difference(m: &impl FlowStress) {
+        let (e, dt) = (0.02, 1e-9);
+        for d in [1e-5, 1e-4, 1e-3] {
+            let h = d * 1e-5;
+            let f = |x: f64| m.flow_stress(e + x, x / dt);
+            let fd = (f(d + h) - f(d - h)) / (2.0 * h);
+            let s = m.flow_stress_slope(e, d, dt);
+            assert!(((fd - s) / s).abs() < 1e-6, "Δ = {d}: slope {s} vs central difference {fd} (rel 1e-6)");
+        }
+    }
+
     #[test]
     fn power_law_slope_is_finite_at_zero_strain_for_n_below_one() {
         let s = power_law_hardening_slope(1092e6, 0.93, 0.0);
