@@ -55,6 +55,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("numerics.relaxation_time", "s"),
     ("numerics.relaxation_damping", "1/s"),
     ("numerics.relaxation_energy_fraction", "–"),
+    ("numerics.relaxation_step_factor", "–"),
     ("numerics.geometry_tolerance", "– (fraction of Δx)"),
     ("numerics.ale_shift", "– (per step)"),
     ("numerics.ale_distortion", "– (fraction of Δx)"),

@@ -229,6 +229,11 @@ pub struct Numerics {
     /// fraction of the erodent's incoming energy ½mv² for a quarter period of the block's
     /// lowest thickness mode, in [0, 1); 0 = always relax for `relaxation_time` \[1e-4\].
     pub relaxation_energy_fraction: f64,
+    /// Time step of the relaxation as a multiple of the acoustic step `cfl`·Δx/c_L, ≥ 1, with
+    /// `cfl` × this ≤ 1: the sphere has left, so no contact limit applies, and the explicit
+    /// scheme is stable up to an acoustic factor between 0.8 and 1.0 (BENCHMARKS.md). Larger
+    /// values take fewer relaxation steps; not yet validated as a default \[1.0\].
+    pub relaxation_step_factor: f64,
     /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
     /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
     /// the measured error against exact every-step geometry.
@@ -260,6 +265,7 @@ impl Default for Numerics {
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,
             relaxation_energy_fraction: 1.0e-4,
+            relaxation_step_factor: 1.0,
             geometry_tolerance: 0.002,
             ale_shift: crate::solver::DEFAULT_ALE.shift,
             ale_distortion: crate::solver::DEFAULT_ALE.distortion,

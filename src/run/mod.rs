@@ -66,6 +66,15 @@ impl Phase {
             Phase::Relax { .. } => relax,
         }
     }
+
+    /// Multiple of the solver's stable step the phase takes: `relax_factor`
+    /// (`numerics.relaxation_step_factor`) while relaxing, else 1.
+    pub fn step_factor(&self, relax_factor: f64) -> f64 {
+        match self {
+            Phase::Impact => 1.0,
+            Phase::Relax { .. } => relax_factor,
+        }
+    }
 }
 
 /// Progress of the current impact (part of the checkpoint).
@@ -257,8 +266,10 @@ impl Simulation {
                 return Ok(RunOutcome::Interrupted);
             }
             let n = self.state.world.particles.len() as f64;
-            let damping = self.state.current.as_ref().map_or(0.0, |c| c.phase.damping(self.relax_damping));
-            let info = match self.solver.advance_damped(&mut self.state.world, damping) {
+            let (damping, factor) = self.state.current.as_ref().map_or((0.0, 1.0), |c| {
+                (c.phase.damping(self.relax_damping), c.phase.step_factor(self.case.numerics.relaxation_step_factor))
+            });
+            let info = match self.solver.advance_scaled(&mut self.state.world, damping, factor) {
                 Ok(i) => i,
                 Err(e) => return self.fail(obs, e.to_string()),
             };

@@ -161,11 +161,11 @@ pub fn expected_steps_per_impact(case: &ResolvedCase, mat: &Material) -> ImpactC
     let vn = case.erodent.velocity * case.erodent.angle_deg.to_radians().sin();
     let tc = 2.87 * (m * m / (r * e_star * e_star * vn)).powf(0.2);
     let n = &case.numerics;
-    let t_imp = case.erodent.start_gap / vn + tc.min(n.max_impact_time) + n.relaxation_time;
+    let t_contact = case.erodent.start_gap / vn + tc.min(n.max_impact_time);
     ImpactCost {
         dt,
         contact_time: tc,
-        steps: t_imp / dt,
+        steps: t_contact / dt + n.relaxation_time / (dt * n.relaxation_step_factor),
         relaxation_time: n.relaxation_time,
         max_impact_time: n.max_impact_time,
     }

@@ -178,7 +178,20 @@ impl Solver {
     /// [`Solver::advance`] with mass-proportional damping `−c mᵢ uᵢ` everywhere (1/s): the
     /// relaxation between impacts, whose rate is the impact loop's state, not the solver's.
     pub fn advance_damped(&mut self, world: &mut World, global_damping: f64) -> Result<StepInfo, StepError> {
+        self.advance_scaled(world, global_damping, 1.0)
+    }
+
+    /// [`Solver::advance_damped`] with a step of `factor` × [`Solver::stable_dt`]: the
+    /// relaxation's longer step (`numerics.relaxation_step_factor`, the caller keeps
+    /// `factor · cfl ≤ 1`). A factor of 1 is exactly [`Solver::advance_damped`].
+    pub fn advance_scaled(
+        &mut self,
+        world: &mut World,
+        global_damping: f64,
+        factor: f64,
+    ) -> Result<StepInfo, StepError> {
         let dt = self.stable_dt(world);
+        let dt = if factor == 1.0 { dt } else { dt * factor };
         self.step_damped(world, dt, global_damping)
     }
 
