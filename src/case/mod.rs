@@ -52,6 +52,9 @@ pub const MODEL_NAMES: [&str; crate::material::ModelName::ALL.len()] = {
     out
 };
 
+/// Default of `numerics.relaxation_step_factor` (issue 16's validation, BENCHMARKS.md).
+pub const DEFAULT_RELAXATION_STEP_FACTOR: f64 = 1.6;
+
 /// The built-in quickstart case (`cases/quickstart.toml`), run by `fvpm run` without a case file.
 pub const QUICKSTART: &str = include_str!("../../cases/quickstart.toml");
 
@@ -229,10 +232,11 @@ pub struct Numerics {
     /// fraction of the erodent's incoming energy ½mv² for a quarter period of the block's
     /// lowest thickness mode, in [0, 1); 0 = always relax for `relaxation_time` \[1e-4\].
     pub relaxation_energy_fraction: f64,
-    /// Time step of the relaxation as a multiple of the acoustic step `cfl`·Δx/c_L, ≥ 1, with
-    /// `cfl` × this ≤ 1: the sphere has left, so no contact limit applies, and the explicit
-    /// scheme is stable up to an acoustic factor between 0.8 and 1.0 (BENCHMARKS.md). Larger
-    /// values take fewer relaxation steps; not yet validated as a default \[1.0\].
+    /// Time step of the relaxation as a multiple of the acoustic step `cfl`·Δx/c_L, ≥ 1, capped
+    /// at 1/`cfl` (an acoustic factor of at most 1): the sphere has left, so no contact limit applies, and the explicit
+    /// scheme is stable up to an acoustic factor between 0.8 and 1.0. 1.6 (acoustic 0.72 at the
+    /// default cfl) was validated on 3 seeds × 60 impacts (BENCHMARKS.md); 1 steps the
+    /// relaxation like the impact \[1.6\].
     pub relaxation_step_factor: f64,
     /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
     /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
@@ -254,6 +258,14 @@ pub struct Numerics {
     pub stress_reconstruction: f64,
 }
 
+impl Numerics {
+    /// The relaxation's step factor as applied: `relaxation_step_factor`, capped at 1/`cfl` so
+    /// that the relaxation's acoustic factor stays ≤ 1.
+    pub fn effective_relaxation_step_factor(&self) -> f64 {
+        self.relaxation_step_factor.min(1.0 / self.cfl)
+    }
+}
+
 impl Default for Numerics {
     fn default() -> Self {
         Numerics {
@@ -265,7 +277,7 @@ impl Default for Numerics {
             relaxation_time: 2.0e-7,
             relaxation_damping: 0.0,
             relaxation_energy_fraction: 1.0e-4,
-            relaxation_step_factor: 1.0,
+            relaxation_step_factor: DEFAULT_RELAXATION_STEP_FACTOR,
             geometry_tolerance: 0.002,
             ale_shift: crate::solver::DEFAULT_ALE.shift,
             ale_distortion: crate::solver::DEFAULT_ALE.distortion,

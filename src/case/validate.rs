@@ -176,14 +176,10 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
             format!("must be in [0, 1), got {}", fmt_num(n.relaxation_energy_fraction)),
         );
     }
-    if !(n.relaxation_step_factor >= 1.0 && n.relaxation_step_factor * n.cfl <= 1.0) {
+    if !(n.relaxation_step_factor.is_finite() && n.relaxation_step_factor >= 1.0) {
         return err(
             "numerics.relaxation_step_factor",
-            format!(
-                "must be >= 1 with cfl × it <= 1 (cfl = {}), got {}",
-                fmt_num(n.cfl),
-                fmt_num(n.relaxation_step_factor)
-            ),
+            format!("must be >= 1, got {}", fmt_num(n.relaxation_step_factor)),
         );
     }
     if !(n.geometry_tolerance >= 0.0 && n.geometry_tolerance < 1.0) {

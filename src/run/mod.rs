@@ -267,7 +267,10 @@ impl Simulation {
             }
             let n = self.state.world.particles.len() as f64;
             let (damping, factor) = self.state.current.as_ref().map_or((0.0, 1.0), |c| {
-                (c.phase.damping(self.relax_damping), c.phase.step_factor(self.case.numerics.relaxation_step_factor))
+                (
+                    c.phase.damping(self.relax_damping),
+                    c.phase.step_factor(self.case.numerics.effective_relaxation_step_factor()),
+                )
             });
             let info = match self.solver.advance_scaled(&mut self.state.world, damping, factor) {
                 Ok(i) => i,

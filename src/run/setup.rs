@@ -165,7 +165,7 @@ pub fn expected_steps_per_impact(case: &ResolvedCase, mat: &Material) -> ImpactC
     ImpactCost {
         dt,
         contact_time: tc,
-        steps: t_contact / dt + n.relaxation_time / (dt * n.relaxation_step_factor),
+        steps: t_contact / dt + n.relaxation_time / (dt * n.effective_relaxation_step_factor()),
         relaxation_time: n.relaxation_time,
         max_impact_time: n.max_impact_time,
     }
