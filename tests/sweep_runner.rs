@@ -146,8 +146,8 @@ fn stopped_case(name: &str, k: usize, steps: u64) -> (fvpm::case::sweep::Sweep, 
 #[test]
 fn a_case_stopped_mid_run_resumes_to_the_uninterrupted_result() {
     let (_, out1) = reference();
-    // Only case 2, stopped after 60 of its ~150 steps.
-    let (sweep, mut opts, case_dir) = stopped_case("stop", 2, 60);
+    // Only case 2, stopped after 25 of its ~57 steps.
+    let (sweep, mut opts, case_dir) = stopped_case("stop", 2, 25);
     let out = opts.out_dir.clone();
     assert!(case_dir.join("checkpoint.h5").is_file());
     let csv = read(&out.join("sweep.csv"));
@@ -282,8 +282,8 @@ fn a_checkpoint_that_cannot_be_resumed_is_kept_and_the_case_starts_afresh() {
 
 #[test]
 fn a_run_resumed_with_changed_settings_keeps_the_case_its_impacts_ran_with() {
-    // Case 0 stopped after 40 steps, with its checkpoint.
-    let (sweep, _, case_dir) = stopped_case("changed", 0, 40);
+    // Case 0 stopped after 20 of its ~57 steps, with its checkpoint.
+    let (sweep, _, case_dir) = stopped_case("changed", 0, 20);
     let before = read(&case_dir.join("case.toml"));
     // Resumed with another CFL: it goes on, and the old case file is kept beside the new one.
     let mut case = sweep.cases[0].case.clone();
