@@ -34,6 +34,7 @@ const BROKEN: &[(&str, &str, &str)] = &[
     ("block-too-shallow", "[target]\nfine_depth = 1.0e-5\n", "target.fine_depth"),
     ("impacts-zero", "[erodent]\nimpacts = 0\n", "erodent.impacts"),
     ("cfl-two", "[numerics]\ncfl = 2.0\n", "numerics.cfl"),
+    ("relaxation-step-below-one", "[numerics]\nrelaxation_step_factor = 0.5\n", "numerics.relaxation_step_factor"),
     ("penalty-below-one", "[numerics]\npenalty_factor = 0.5\n", "numerics.penalty_factor"),
     ("ale-shift-too-large", "[numerics]\nale_shift = 0.9\n", "numerics.ale_shift"),
     ("ale-distortion-zero", "[numerics]\nale_distortion = 0.0\n", "numerics.ale_distortion"),

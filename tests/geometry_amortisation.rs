@@ -44,3 +44,35 @@ fn amortised_geometry_error_stays_below_its_tolerance() {
     assert!(vol_err < tol, "volume drift {vol_err:e} ≥ tolerance {tol}");
     assert!(closure < tol, "closure residual of the amortised Γ {closure:e} ≥ tolerance {tol}");
 }
+
+/// The amortised refresh evaluates Γ, βᵇ and Aᵇ without the scalar twins
+/// (`Geometry::compute_vectors`); those three must be bitwise what a full evaluation gives, on
+/// a jittered block whose faces, edges and corners have free-surface arcs.
+#[test]
+fn vector_only_evaluation_gives_the_full_evaluations_gamma_and_free_surface_bitwise() {
+    let dx = 5.0e-6;
+    let mut p = block(6, 6, 6, dx);
+    for i in 0..p.len() {
+        let s = i as f64;
+        p.position[i] += Vec3::new((1.7 * s).sin(), (2.3 * s).cos(), (0.9 * s).sin()) * (0.05 * dx);
+    }
+    let mut ns = fvpm::neighbours::NeighbourSearch::new(0.0);
+    ns.update(&p.position, &p.support_radius);
+    let nb = ns.exact();
+    let w = vec![1.0; p.len()];
+    let mut full = Geometry::default();
+    full.compute(&p.position, &p.support_radius, &w, nb, None);
+    let all: Vec<u32> = (0..p.len() as u32).collect();
+    let mut vectors = Geometry::default();
+    vectors.compute_vectors(&p.position, &p.support_radius, &w, nb, &all);
+    let bits = |v: &[Vec3]| v.iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect::<Vec<_>>();
+    assert_eq!(bits(&vectors.gamma_on), bits(&full.gamma_on), "Γ");
+    assert_eq!(bits(&vectors.gamma_in), bits(&full.gamma_in), "Γ in row order");
+    assert_eq!(bits(&vectors.boundary_vector), bits(&full.boundary_vector), "βᵇ");
+    let area_bits = |g: &Geometry| g.boundary_area.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+    assert_eq!(area_bits(&vectors), area_bits(&full), "Aᵇ");
+    assert_eq!(vectors.arcs, full.arcs);
+    // The test must see free-surface arcs and interior particles alike.
+    let surface = full.boundary_area.iter().filter(|&&a| a > 0.0).count();
+    assert!(surface > 0 && surface < p.len(), "{surface} of {} particles on the free surface", p.len());
+}

@@ -190,8 +190,8 @@ impl Solver {
         global_damping: f64,
         factor: f64,
     ) -> Result<StepInfo, StepError> {
-        let dt = self.stable_dt(world);
-        let dt = if factor == 1.0 { dt } else { dt * factor };
+        // dt · 1 is dt exactly, so factor 1 is bitwise the unscaled step.
+        let dt = self.stable_dt(world) * factor;
         self.step_damped(world, dt, global_damping)
     }
 
