@@ -7,7 +7,8 @@
 //!   the points are Nelder–Mead's initial simplex;
 //! - run again with a larger `max_evaluations`, it reuses the finished evaluation folders
 //!   untouched, gives the same first rows and adds the new point; run once more, nothing runs;
-//! - a calibration stopped by SIGTERM says `interrupted` and completes when run again;
+//! - a calibration stopped by SIGTERM says `interrupted` and completes when run again; one
+//!   stopped by an I/O error says `failed` with the error;
 //! - bad input (calibration file, measured table, material values at a corner of the box)
 //!   exits 2 with one stderr line naming the file and the key, before anything runs;
 //! - every shipped calibration file loads.
@@ -210,6 +211,23 @@ fn a_calibration_stopped_by_sigterm_resumes_to_completion() {
     let csv = read(&out.join("calibration.csv"));
     assert_eq!(csv.lines().count(), 2, "{csv}");
     assert!(csv.lines().nth(1).is_some_and(|l| l.starts_with("0,eval-000,2e-2,4.8e-1,") && l.ends_with(",completed")));
+}
+
+#[test]
+fn a_calibration_stopped_by_an_io_error_says_failed_in_its_record() {
+    // A file where the first evaluation's folder must go: its sweep cannot start (the same
+    // path as a full disk). calibration.json must say why, not stay `running`.
+    let dir = scratch("io-error");
+    let file = tiny_file(&dir, 1);
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("eval-000"), "in the way").unwrap();
+    let (code, err) = binary(&["calibrate", &file.display().to_string(), "--out", &out.display().to_string()]);
+    assert!(code.is_some_and(|c| c != 0), "exit {code:?}: {err}");
+    assert!(err.contains("eval-000"), "{err}");
+    let doc = json(&out.join("calibration.json"));
+    assert_eq!(doc["status"], "failed", "{doc}");
+    assert!(doc["failure"].as_str().is_some_and(|f| f.contains("eval-000")), "{doc}");
 }
 
 /// Runs the real binary; returns (exit code, stderr).

@@ -71,7 +71,7 @@ use super::sweep_runner::{
 use crate::case::calibration::{Calibration, Measured, ResidualKind};
 use crate::case::sweep::folder_value;
 use crate::error::{FvpmError, InputError};
-use crate::io::atomic::write_atomic;
+use crate::io::atomic::{write_atomic, write_atomic_or_in_place};
 use crate::io::summary::{format_f64, read_summary};
 
 /// File name of the table of evaluated points.
@@ -227,6 +227,7 @@ pub fn run_calibration(cal: &Calibration, opts: &CalibrateOptions) -> Result<Cal
     for id in sig_ids {
         signal_hook::low_level::unregister(id);
     }
+    let mut error = None;
     let (status, iterations, failure) = match result {
         Ok(r) => {
             let status = match r.termination {
@@ -237,7 +238,11 @@ pub fn run_calibration(cal: &Calibration, opts: &CalibrateOptions) -> Result<Cal
         }
         Err(NelderMeadError::Objective(Stop::Interrupted)) => (CalibrationStatus::Interrupted, 0, None),
         Err(NelderMeadError::Objective(Stop::Failed(why))) => (CalibrationStatus::Failed, 0, Some(why)),
-        Err(NelderMeadError::Objective(Stop::Error(e))) => return Err(e),
+        Err(NelderMeadError::Objective(Stop::Error(e))) => {
+            let why = e.to_string();
+            error = Some(e);
+            (CalibrationStatus::Failed, 0, Some(why))
+        }
         Err(NelderMeadError::Setup(reason)) => {
             return Err(FvpmError::Input(InputError::new(&cal.file_label, "parameter", reason)))
         }
@@ -251,6 +256,14 @@ pub fn run_calibration(cal: &Calibration, opts: &CalibrateOptions) -> Result<Cal
         failure,
         out_dir: opts.out_dir.clone(),
     };
+    if let Some(e) = error {
+        // An I/O error (a full disk) stopped an evaluation: calibration.json must not go on
+        // saying `running`. The error itself is what the caller reports.
+        if let Err(w) = write_outputs(cal, opts, &report) {
+            eprintln!("calibrate: recording the failure: {w}");
+        }
+        return Err(e);
+    }
     write_outputs(cal, opts, &report)?;
     Ok(report)
 }
@@ -561,10 +574,12 @@ pub fn calibration_json_text(cal: &Calibration, report: &CalibrationReport) -> R
     Ok(text)
 }
 
-/// Writes `calibration.csv` and `calibration.json` atomically.
+/// Writes `calibration.json` (the status record: in place where an atomic replacement is
+/// impossible, [`write_atomic_or_in_place`]) and `calibration.csv` (atomically).
 fn write_outputs(cal: &Calibration, opts: &CalibrateOptions, report: &CalibrationReport) -> Result<(), FvpmError> {
+    let json = calibration_json_text(cal, report)?;
+    write_atomic_or_in_place(&opts.out_dir.join(CALIBRATION_JSON), json.as_bytes())?;
     write_atomic(&opts.out_dir.join(CALIBRATION_CSV), calibration_csv_text(cal, &report.evaluations).as_bytes())?;
-    write_atomic(&opts.out_dir.join(CALIBRATION_JSON), calibration_json_text(cal, report)?.as_bytes())?;
     Ok(())
 }
 
