@@ -25,7 +25,7 @@ fn removed_particles_take_their_whole_mass_and_the_neighbours_keep_mass_density_
     let dx = 5.0e-6;
     let mut p = block(8, 8, 6, dx);
     fixed_bottom(&mut p, dx);
-    let params = SolverParams { gravity: Vec3::zeros(), ..Default::default() };
+    let params = SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() };
     let (mut w, mut s) = setup(p, mat, params, contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
     let m0 = w.initial_mass;
     // A pre-stressed state with some motion, so density, pressure and energy are not trivial.
@@ -128,7 +128,7 @@ fn a_chip_hanging_by_a_sliver_of_support_overlap_is_detached_and_booked_as_erode
     let base = p.len() as u64;
     p.push(base, 0, Vec3::new(cx, cy, 3.0 * dx + 2.09 * dx), dx, 1.05 * dx);
     p.push(base + 1, 0, Vec3::new(cx + dx, cy, 3.0 * dx + 2.09 * dx), dx, 1.05 * dx);
-    let params = SolverParams { gravity: Vec3::zeros(), ..Default::default() };
+    let params = SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() };
     let (mut w, mut s) = setup(p, mat, params, contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
     let n = w.particles.len();
     let chip = [n - 2, n - 1];
@@ -171,7 +171,8 @@ fn an_intact_lattice_is_connected_through_its_face_edge_and_corner_pairs_but_not
     let dx = 5.0e-6;
     let mut p = block(6, 6, 5, dx);
     fixed_bottom(&mut p, dx);
-    let (w, s) = setup(p, mat, SolverParams::default(), contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
+    let (w, s) =
+        setup(p, mat, SolverParams::exact_geometry(), contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
     let (near_lo, _) = beta_range(&s, &w, dx, 1..=3);
     let (_, far_hi) = beta_range(&s, &w, dx, 4..=4);
     let f = s.params.connection_area_fraction;
@@ -249,7 +250,7 @@ fn failures_at_the_johnson_cook_strain_floor_are_flagged() {
     let mut p = block(6, 6, 4, dx);
     fixed_bottom(&mut p, dx);
     let (mut w, mut s) =
-        setup(p, mat, SolverParams::default(), contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
+        setup(p, mat, SolverParams::exact_geometry(), contact_for(&ti64(ModelName::JohnsonCook, ""), 1.0, 0.0));
     // Uniaxial deviator of von Mises 1 GPa: s = diag(2, −1, −1)/3 · 1 GPa.
     let s_dev = SymTensor3([2.0e9 / 3.0, -1.0e9 / 3.0, -1.0e9 / 3.0, 0.0, 0.0, 0.0]);
     let tension = nearest(&w.particles, Vec3::new(2.0 * dx, 2.0 * dx, 3.0 * dx));

@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn free_params() -> SolverParams {
-    SolverParams { gravity: Vec3::zeros(), ..Default::default() }
+    SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() }
 }
 
 #[test]

@@ -15,7 +15,7 @@ fn particle_forced_to_damage_one_is_removed_without_mass_loss_nan_or_stress_shoc
     for i in 0..p.len() {
         p.fixed[i] = p.position[i].z < 0.5 * dx;
     }
-    let params = SolverParams { gravity: Vec3::zeros(), ..Default::default() };
+    let params = SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() };
     let (mut w, mut s) = setup(p, mat, params, c);
     let m0 = w.initial_mass;
     // A top-surface particle near the centre fails.

@@ -221,7 +221,7 @@ fn odd_even_velocity_mode_decays() {
         let ix = (p.position[i].x / dx).round() as i64;
         p.velocity[i] = Vec3::new(if ix % 2 == 0 { 1.0 } else { -1.0 }, 0.0, 0.0);
     }
-    let params = SolverParams { gravity: Vec3::zeros(), ..Default::default() };
+    let params = SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() };
     let cc = contact_for(&mat, 1.0, 0.0);
     let (mut w, mut s) = setup(p, mat, params, cc);
     let mode = |w: &fvpm::solver::World| {

@@ -278,7 +278,7 @@ impl Default for Numerics {
             relaxation_damping: 0.0,
             relaxation_energy_fraction: 1.0e-4,
             relaxation_step_factor: DEFAULT_RELAXATION_STEP_FACTOR,
-            geometry_tolerance: 0.002,
+            geometry_tolerance: crate::solver::DEFAULT_GEOMETRY_TOLERANCE,
             ale_shift: crate::solver::DEFAULT_ALE.shift,
             ale_distortion: crate::solver::DEFAULT_ALE.distortion,
             threads: 0,

@@ -34,7 +34,9 @@ pub mod time_step;
 mod workspace;
 
 pub use outcome::{StageTimes, StepError, StepInfo};
-pub use params::{SolverParams, DEFAULT_ALE, DEFAULT_CFL, DEFAULT_CONTACT_CFL, DEFAULT_CURVATURE_CLIP};
+pub use params::{
+    SolverParams, DEFAULT_ALE, DEFAULT_CFL, DEFAULT_CONTACT_CFL, DEFAULT_CURVATURE_CLIP, DEFAULT_GEOMETRY_TOLERANCE,
+};
 pub use state::{EnergyBook, FailureRecord, World};
 pub use workspace::Workspace;
 
@@ -416,8 +418,12 @@ mod tests {
             tangential_stiffness_ratio: 0.8,
             rotation: false,
         };
-        let mut s =
-            Solver::new(SolverParams { gravity: Vec3::zeros(), ..Default::default() }, mat, contact, &mut world);
+        let mut s = Solver::new(
+            SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() },
+            mat,
+            contact,
+            &mut world,
+        );
         // Garbage where the previous step's lists would have left values.
         s.ws.flux.pair_power = vec![[1e30, -1e30]; 100_000];
         let dt = s.stable_dt(&world);

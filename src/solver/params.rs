@@ -19,6 +19,13 @@ pub const DEFAULT_CONTACT_CFL: f64 = 0.6;
 /// `numerics.stress_reconstruction` and [`SolverParams::curvature_clip`].
 pub const DEFAULT_CURVATURE_CLIP: f64 = 1.0;
 
+/// Default geometry amortisation tolerance, shared by `numerics.geometry_tolerance` and
+/// [`SolverParams::geometry_tolerance`]: a sphere is re-evaluated once a neighbour moved by
+/// 0.002 Δx relative to it; on the quickstart impact contact time, peak force and restitution
+/// stay within 0.03 % of exact geometry every step at 1/80 of the cost (BENCHMARKS.md
+/// "Geometry amortisation").
+pub const DEFAULT_GEOMETRY_TOLERANCE: f64 = 0.002;
+
 /// Default ALE parameters (Lagrangian: no shift; threshold 0.02 Δx), shared by
 /// `numerics.ale_shift` / `numerics.ale_distortion` and [`SolverParams::ale`].
 pub const DEFAULT_ALE: AleParams = AleParams { shift: 0.0, distortion: 0.02 };
@@ -47,7 +54,8 @@ pub struct SolverParams {
     /// Geometry amortisation: a sphere's interaction vectors are re-evaluated only when some
     /// neighbour has moved relative to it by more than `geometry_tolerance · Δxᵢ` since its last
     /// evaluation; volumes then follow the exact `dVᵢ/dt` of the current Γ (a discrete GCL).
-    /// 0 = exact geometry every step (the reference). Default 0.
+    /// 0 = exact geometry every step (the reference, [`SolverParams::exact_geometry`]).
+    /// Default [`DEFAULT_GEOMETRY_TOLERANCE`].
     pub geometry_tolerance: f64,
     /// Component mask on the particle velocities (1 = free, 0 = held at zero): (0,1,1)-type
     /// masks give plane or uniaxial-strain kinematics for verification. Default (1, 1, 1).
@@ -74,10 +82,18 @@ impl Default for SolverParams {
             min_moment_det: 0.05,
             gravity: Vec3::new(0.0, 0.0, -9.81),
             boundary_damping: 0.0,
-            geometry_tolerance: 0.0,
+            geometry_tolerance: DEFAULT_GEOMETRY_TOLERANCE,
             velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
             ale: DEFAULT_ALE,
             connection_area_fraction: 0.07,
         }
+    }
+}
+
+impl SolverParams {
+    /// The defaults with exact geometry every step (`geometry_tolerance = 0`): the reference
+    /// the amortised geometry is measured against, and what tests of the exact scheme use.
+    pub fn exact_geometry() -> Self {
+        SolverParams { geometry_tolerance: 0.0, ..Default::default() }
     }
 }
