@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use fvpm::geometry::Geometry;
 use fvpm::material::ModelName;
-use fvpm::math::Vec3;
+use fvpm::math::{Mat3, Vec3};
 use fvpm::solver::SolverParams;
 
 #[test]
@@ -75,4 +75,44 @@ fn vector_only_evaluation_gives_the_full_evaluations_gamma_and_free_surface_bitw
     // The test must see free-surface arcs and interior particles alike.
     let surface = full.boundary_area.iter().filter(|&&a| a > 0.0).count();
     assert!(surface > 0 && surface < p.len(), "{surface} of {} particles on the free surface", p.len());
+}
+
+/// The kinematics pass advances the amortised volumes by `Δt dVᵢ/dt` in the same loop over a
+/// row's Γ (`kinematics::velocity_gradient_into` with `Some(Δt)`); volumes, gradients and
+/// corrections must be bitwise those of the separate rate pass, update and gradient pass.
+#[test]
+fn fused_volume_update_in_the_kinematics_is_the_separate_rate_pass_bitwise() {
+    let mat = ti64(ModelName::JohnsonCook, "");
+    let c = contact_for(&mat, 1.0, 0.0);
+    let dx = 5.0e-6;
+    let mut p = block(6, 6, 6, dx);
+    for i in 0..p.len() {
+        let x = p.position[i] / (6.0 * dx);
+        p.velocity[i] = Vec3::new((3.0 * x.y).sin(), (2.0 * x.z).cos() - 0.5, -(2.5 * x.x).sin()) * 30.0;
+    }
+    let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: 0.002, ..Default::default() };
+    let (mut w, mut s) = setup(p, mat, params, c);
+    for _ in 0..20 {
+        let dt = s.stable_dt(&w);
+        s.step(&mut w, dt).expect("step");
+    }
+    let (pt, nb, g) = (&w.particles, s.neighbours.exact(), &s.geometry);
+    let n = pt.len();
+    let dt = s.stable_dt(&w);
+    let mut rate = Vec::new();
+    g.volume_rate_into(&pt.velocity, nb, &mut rate);
+    let mut v_sep: Vec<f64> = (0..n).map(|i| pt.volume[i] + dt * rate[i]).collect();
+    let (mut l_sep, mut m_sep) = (vec![Mat3::zeros(); n], vec![Mat3::zeros(); n]);
+    let kin = fvpm::solver::kinematics::velocity_gradient_into;
+    kin(g, nb, &pt.position, &pt.velocity, &mut v_sep, None, 0.05, &mut l_sep, &mut m_sep);
+    let mut v_fused = pt.volume.clone();
+    let (mut l_f, mut m_f) = (vec![Mat3::zeros(); n], vec![Mat3::zeros(); n]);
+    kin(g, nb, &pt.position, &pt.velocity, &mut v_fused, Some(dt), 0.05, &mut l_f, &mut m_f);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mbits =
+        |v: &[Mat3]| v.iter().flat_map(|m| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+    assert!(rate.iter().any(|r| *r != 0.0), "the block must change volume");
+    assert_eq!(bits(&v_fused), bits(&v_sep), "volumes");
+    assert_eq!(mbits(&l_f), mbits(&l_sep), "velocity gradients");
+    assert_eq!(mbits(&m_f), mbits(&m_sep), "corrections");
 }

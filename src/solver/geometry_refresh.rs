@@ -31,9 +31,20 @@ pub(super) struct Amortisation {
     pub(super) offered: u64,
 }
 
-/// Neighbours, Γ and volumes at the current positions; returns whether the neighbour candidates
-/// were rebuilt. `step_dt`: the step that moved the particles (`None`: evaluate everything
-/// exactly); `shift`: the ALE shift velocities the particles also moved with; `xdot` scratch;
+/// What a refresh did.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Refreshed {
+    /// The neighbour candidates were rebuilt.
+    pub(super) rebuilt: bool,
+    /// The volumes still have to be advanced by `Δt dVᵢ/dt` of the current Γ (the amortised
+    /// refresh left it to the kinematics pass, [`super::kinematics::velocity_gradient_into`]).
+    pub(super) volumes_pending: bool,
+}
+
+/// Neighbours, Γ and volumes at the current positions. `step_dt`: the step that moved the
+/// particles (`None`: evaluate everything exactly); `shift`: the ALE shift velocities the
+/// particles also moved with; `defer_volumes`: leave the amortised volume update to the
+/// kinematics (only without a shift, whose remap needs the volumes first); `xdot` scratch;
 /// `neighbour_time` accumulates the neighbour search's wall time (s).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn refresh(
@@ -45,9 +56,10 @@ pub(super) fn refresh(
     tol: f64,
     step_dt: Option<f64>,
     shift: Option<&[Vec3]>,
+    defer_volumes: bool,
     xdot: &mut Vec<Vec3>,
     neighbour_time: &mut f64,
-) -> bool {
+) -> Refreshed {
     let n = p.len();
     if weights.len() != n {
         weights.resize(n, 1.0);
@@ -75,7 +87,7 @@ pub(super) fn refresh(
             am.prev_generation = neighbours.exact_generation();
             am.valid = true;
         }
-        return kind == crate::neighbours::RebuildKind::Rebuilt;
+        return Refreshed { rebuilt: kind == crate::neighbours::RebuildKind::Rebuilt, volumes_pending: false };
     }
     let x = &p.position;
     am.mask.resize(n, false);
@@ -143,6 +155,10 @@ pub(super) fn refresh(
             }
         });
     }
+    let rebuilt = kind == crate::neighbours::RebuildKind::Rebuilt;
+    if defer_volumes && shift.is_none() {
+        return Refreshed { rebuilt, volumes_pending: true };
+    }
     // Volumes follow the exact rate of the current interaction vectors.
     let dt = step_dt.unwrap_or(0.0);
     if let Some(du) = shift {
@@ -154,5 +170,5 @@ pub(super) fn refresh(
         geometry.volume_rate_into(&p.velocity, nb, &mut am.rate);
     }
     p.volume.par_iter_mut().zip(am.rate.par_iter()).for_each(|(v, r)| *v += dt * r);
-    kind == crate::neighbours::RebuildKind::Rebuilt
+    Refreshed { rebuilt, volumes_pending: false }
 }

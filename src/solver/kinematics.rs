@@ -14,32 +14,71 @@ use rayon::prelude::*;
 /// Corrected velocity gradients into `out` (1/s) and the correction `Mᵢ⁻¹` into `minv`.
 /// `min_det` guards Mᵢ⁻¹: where `det Mᵢ < min_det` (sparse free-surface particles) the
 /// uncorrected gradient is used (`Mᵢ⁻¹ = I`).
+///
+/// `volume_step`: `Some(Δt)` when the volumes of this step are still to be advanced by the
+/// amortised geometry's exact rate `dVᵢ/dt = βᵇᵢ·uᵢ + Σⱼ(Γᵢⱼ·uⱼ − Γⱼᵢ·uᵢ)`
+/// ([`Geometry::volume_rate_into`]): the same pass over a row's Γ then also gives
+/// `Vᵢ ← Vᵢ + Δt dVᵢ/dt` before `Vᵢ` divides the sums, bitwise what the separate rate pass and
+/// update give (one read of the slot arrays instead of two). `None`: the volumes are current.
 #[allow(clippy::too_many_arguments)]
 pub fn velocity_gradient_into(
     geom: &Geometry,
     nb: &NeighbourCsr,
     x: &[Vec3],
     u: &[Vec3],
-    volume: &[f64],
+    volume: &mut [f64],
+    volume_step: Option<f64>,
     min_det: f64,
     out: &mut [Mat3],
     minv: &mut [Mat3],
 ) {
-    out.par_iter_mut().zip(minv.par_iter_mut()).enumerate().for_each(|(i, (l, mi_out))| {
-        let mut lu = Mat3::zeros();
-        let mut m = Mat3::zeros();
-        for s in nb.range(i) {
-            let j = nb.index[s] as usize;
-            let b = geom.beta(nb, s);
-            lu += (u[j] - u[i]) * b.transpose();
-            m += (x[j] - x[i]) * b.transpose();
-        }
-        let inv2v = 0.5 / volume[i];
-        lu *= inv2v;
-        m *= inv2v;
-        let mi =
-            if m.determinant() >= min_det { m.try_inverse().unwrap_or_else(Mat3::identity) } else { Mat3::identity() };
-        *l = lu * mi;
-        *mi_out = mi;
-    });
+    match volume_step {
+        Some(dt) => gradients::<true>(geom, nb, x, u, volume, dt, min_det, out, minv),
+        None => gradients::<false>(geom, nb, x, u, volume, 0.0, min_det, out, minv),
+    }
+}
+
+/// [`velocity_gradient_into`], with the volume update when `ADVANCE`.
+#[allow(clippy::too_many_arguments)]
+fn gradients<const ADVANCE: bool>(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    x: &[Vec3],
+    u: &[Vec3],
+    volume: &mut [f64],
+    dt: f64,
+    min_det: f64,
+    out: &mut [Mat3],
+    minv: &mut [Mat3],
+) {
+    out.par_iter_mut().zip(minv.par_iter_mut()).zip(volume.par_iter_mut()).enumerate().for_each(
+        |(i, ((l, mi_out), vol))| {
+            let mut lu = Mat3::zeros();
+            let mut m = Mat3::zeros();
+            // The summation order of Geometry::volume_rate_into.
+            let mut rate = if ADVANCE { geom.boundary_vector[i].dot(&u[i]) } else { 0.0 };
+            for s in nb.range(i) {
+                let j = nb.index[s] as usize;
+                if ADVANCE {
+                    rate += geom.gamma_in[s].dot(&u[j]) - geom.gamma_on[s].dot(&u[i]);
+                }
+                let b = geom.beta(nb, s);
+                lu += (u[j] - u[i]) * b.transpose();
+                m += (x[j] - x[i]) * b.transpose();
+            }
+            if ADVANCE {
+                *vol += dt * rate;
+            }
+            let inv2v = 0.5 / *vol;
+            lu *= inv2v;
+            m *= inv2v;
+            let mi = if m.determinant() >= min_det {
+                m.try_inverse().unwrap_or_else(Mat3::identity)
+            } else {
+                Mat3::identity()
+            };
+            *l = lu * mi;
+            *mi_out = mi;
+        },
+    );
 }

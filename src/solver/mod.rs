@@ -5,7 +5,8 @@
 //!    `x ← x + Δt u` (the only place positions change, with removal); fixed particles keep `u = 0`;
 //! 2. `geometry_refresh::refresh`: neighbours (skin-based rebuild), Γ, β, βᵇ and volumes `Vᵢ`
 //!    (exact or amortised); [`ale`] remap when particles shift;
-//! 3. [`kinematics::velocity_gradient_into`]: corrected velocity gradient `L̃ᵢ`;
+//! 3. [`kinematics::velocity_gradient_into`]: corrected velocity gradient `L̃ᵢ` (and, in the
+//!    same pass over the rows' Γ, the amortised volumes' `Vᵢ ← Vᵢ + Δt dVᵢ/dt`);
 //! 4. `constitutive::update_stresses`: `ρᵢ = mᵢ/(Vᵢ − V̂ᵢ)` and the pure material update;
 //! 5. [`fluxes::internal_forces_into`] (central traction + curvature correction + acoustic
 //!    Riemann dissipation), `integrator::body_forces` (damping, gravity),
@@ -124,9 +125,10 @@ impl Solver {
         s
     }
 
-    /// Neighbours, exact geometry and exact volumes for the current positions (every sphere).
+    /// Neighbours, exact geometry and exact volumes for the current positions (every sphere);
+    /// returns whether the neighbour candidates were rebuilt.
     pub fn refresh_geometry(&mut self, world: &mut World) -> bool {
-        self.refresh(world, None, false)
+        self.refresh(world, None, false, false).rebuilt
     }
 
     /// Fraction of sphere evaluations actually done (1 without amortisation).
@@ -150,8 +152,15 @@ impl Solver {
     }
 
     /// Geometry update of a step of size `dt` (amortised when `geometry_tolerance > 0`).
-    /// `shifted`: the particles moved with `uᵢ + δuᵢ` (ALE), δuᵢ in the workspace.
-    fn refresh(&mut self, world: &mut World, step_dt: Option<f64>, shifted: bool) -> bool {
+    /// `shifted`: the particles moved with `uᵢ + δuᵢ` (ALE), δuᵢ in the workspace;
+    /// `defer_volumes`: [`geometry_refresh::refresh`].
+    fn refresh(
+        &mut self,
+        world: &mut World,
+        step_dt: Option<f64>,
+        shifted: bool,
+        defer_volumes: bool,
+    ) -> geometry_refresh::Refreshed {
         geometry_refresh::refresh(
             &mut self.neighbours,
             &mut self.geometry,
@@ -161,6 +170,7 @@ impl Solver {
             self.params.geometry_tolerance,
             step_dt,
             shifted.then_some(&self.ws.shift[..]),
+            defer_volumes,
             &mut self.ws.xdot,
             &mut self.times.neighbours,
         )
@@ -213,9 +223,11 @@ impl Solver {
         info.shifted = shifting as u32;
         integrator::kick_and_drift(world, (shifting > 0).then_some(&self.ws.shift[..]), gravity, rotation, dt);
         timer.lap(&mut self.times.integrate);
-        // 2. Geometry at x_{n+1} (the neighbour search times itself).
+        // 2. Geometry at x_{n+1} (the neighbour search times itself). Without a shift the
+        // amortised volume update is left to the kinematics pass, which reads the same Γ.
         let nb_before = self.times.neighbours;
-        info.rebuilt = self.refresh(world, Some(dt), shifting > 0);
+        let refreshed = self.refresh(world, Some(dt), shifting > 0, shifting == 0);
+        info.rebuilt = refreshed.rebuilt;
         timer.lap(&mut self.times.geometry);
         self.times.geometry -= self.times.neighbours - nb_before;
         if shifting > 0 {
@@ -238,7 +250,8 @@ impl Solver {
             nb,
             &p.position,
             &p.velocity,
-            &p.volume,
+            &mut p.volume,
+            refreshed.volumes_pending.then_some(dt),
             min_det,
             &mut self.ws.grad,
             &mut self.ws.minv,
