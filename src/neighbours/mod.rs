@@ -170,26 +170,25 @@ pub fn max_displacement(reference: &[Vec3], positions: &[Vec3]) -> f64 {
     reference.par_iter().zip(positions.par_iter()).map(|(a, b)| (a - b).norm()).reduce(|| 0.0, f64::max)
 }
 
-/// Whether filtering `cand` at `x` would give another list than `current`: per row, the kept
-/// candidates (in order) must be exactly the row of `current`.
+/// Whether filtering `cand` at `x` would give another list than `current`, both filtered
+/// from `cand` (so in its order). Only the pairs with `j > i` are tested: the criterion is
+/// symmetric bitwise (`|xᵢ − xⱼ|` and `hᵢ + hⱼ` do not depend on the order) and both lists are
+/// symmetric, so row i's lower part is the other rows' upper parts, and one test per pair
+/// decides what two tests did.
 pub fn exact_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr) -> bool {
     let n = cand.n();
     if current.n() != n || current.mirror.len() != current.index.len() {
         return true;
     }
     (0..n).into_par_iter().with_min_len(256).any(|i| {
-        let row = current.range(i);
-        let mut w = row.start;
+        let mut upper = current.index[current.range(i)].iter().filter(|&&j| j as usize > i);
         for s in cand.range(i) {
             let j = cand.index[s] as usize;
-            if (x[i] - x[j]).norm() < h[i] + h[j] {
-                if w >= row.end || current.index[w] as usize != j {
-                    return true;
-                }
-                w += 1;
+            if j > i && (x[i] - x[j]).norm() < h[i] + h[j] && upper.next() != Some(&(j as u32)) {
+                return true;
             }
         }
-        w != row.end
+        upper.next().is_some()
     })
 }
 
