@@ -206,12 +206,23 @@ impl Geometry {
     pub fn volume_rate_into(&self, xdot: &[Vec3], nb: &NeighbourCsr, out: &mut Vec<f64>) {
         out.resize(xdot.len(), 0.0);
         out.par_iter_mut().enumerate().for_each(|(i, r)| {
-            let mut acc = self.boundary_vector[i].dot(&xdot[i]);
+            let mut acc = self.volume_rate_boundary(i, &xdot[i]);
             for s in nb.range(i) {
-                let j = nb.index[s] as usize;
-                acc += self.gamma_in[s].dot(&xdot[j]) - self.gamma_on[s].dot(&xdot[i]);
+                acc += self.volume_rate_slot(s, &xdot[nb.index[s] as usize], &xdot[i]);
             }
             *r = acc;
         });
+    }
+
+    /// The free-surface term `βᵇᵢ·ẋᵢ` that starts the sum of [`Geometry::volume_rate_into`].
+    #[inline(always)]
+    pub fn volume_rate_boundary(&self, i: usize, xdot_i: &Vec3) -> f64 {
+        self.boundary_vector[i].dot(xdot_i)
+    }
+
+    /// The term `Γᵢⱼ·ẋⱼ − Γⱼᵢ·ẋᵢ` of slot `s` (row i, neighbour j) in [`Geometry::volume_rate_into`].
+    #[inline(always)]
+    pub fn volume_rate_slot(&self, s: usize, xdot_j: &Vec3, xdot_i: &Vec3) -> f64 {
+        self.gamma_in[s].dot(xdot_j) - self.gamma_on[s].dot(xdot_i)
     }
 }

@@ -32,6 +32,7 @@ pub(super) struct Amortisation {
 }
 
 /// What a refresh did.
+#[must_use]
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Refreshed {
     /// The neighbour candidates were rebuilt.
@@ -43,8 +44,9 @@ pub(super) struct Refreshed {
 
 /// Neighbours, Γ and volumes at the current positions. `step_dt`: the step that moved the
 /// particles (`None`: evaluate everything exactly); `shift`: the ALE shift velocities the
-/// particles also moved with; `defer_volumes`: leave the amortised volume update to the
-/// kinematics (only without a shift, whose remap needs the volumes first); `xdot` scratch;
+/// particles also moved with (with a shift the amortised volumes are advanced here, for the
+/// remap; without one the update is left to the kinematics pass, `volumes_pending`); `xdot`
+/// scratch;
 /// `neighbour_time` accumulates the neighbour search's wall time (s).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn refresh(
@@ -56,7 +58,6 @@ pub(super) fn refresh(
     tol: f64,
     step_dt: Option<f64>,
     shift: Option<&[Vec3]>,
-    defer_volumes: bool,
     xdot: &mut Vec<Vec3>,
     neighbour_time: &mut f64,
 ) -> Refreshed {
@@ -156,7 +157,7 @@ pub(super) fn refresh(
         });
     }
     let rebuilt = kind == crate::neighbours::RebuildKind::Rebuilt;
-    if defer_volumes && shift.is_none() {
+    if shift.is_none() {
         return Refreshed { rebuilt, volumes_pending: true };
     }
     // Volumes follow the exact rate of the current interaction vectors.

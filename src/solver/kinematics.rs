@@ -55,12 +55,12 @@ fn gradients<const ADVANCE: bool>(
         |(i, ((l, mi_out), vol))| {
             let mut lu = Mat3::zeros();
             let mut m = Mat3::zeros();
-            // The summation order of Geometry::volume_rate_into.
-            let mut rate = if ADVANCE { geom.boundary_vector[i].dot(&u[i]) } else { 0.0 };
+            // The terms of Geometry::volume_rate_into, in its order.
+            let mut rate = if ADVANCE { geom.volume_rate_boundary(i, &u[i]) } else { 0.0 };
             for s in nb.range(i) {
                 let j = nb.index[s] as usize;
                 if ADVANCE {
-                    rate += geom.gamma_in[s].dot(&u[j]) - geom.gamma_on[s].dot(&u[i]);
+                    rate += geom.volume_rate_slot(s, &u[j], &u[i]);
                 }
                 let b = geom.beta(nb, s);
                 lu += (u[j] - u[i]) * b.transpose();

@@ -128,7 +128,7 @@ impl Solver {
     /// Neighbours, exact geometry and exact volumes for the current positions (every sphere);
     /// returns whether the neighbour candidates were rebuilt.
     pub fn refresh_geometry(&mut self, world: &mut World) -> bool {
-        self.refresh(world, None, false, false).rebuilt
+        self.refresh(world, None, false).rebuilt
     }
 
     /// Fraction of sphere evaluations actually done (1 without amortisation).
@@ -152,15 +152,9 @@ impl Solver {
     }
 
     /// Geometry update of a step of size `dt` (amortised when `geometry_tolerance > 0`).
-    /// `shifted`: the particles moved with `uᵢ + δuᵢ` (ALE), δuᵢ in the workspace;
-    /// `defer_volumes`: [`geometry_refresh::refresh`].
-    fn refresh(
-        &mut self,
-        world: &mut World,
-        step_dt: Option<f64>,
-        shifted: bool,
-        defer_volumes: bool,
-    ) -> geometry_refresh::Refreshed {
+    /// `shifted`: the particles moved with `uᵢ + δuᵢ` (ALE), δuᵢ in the workspace. The caller
+    /// with a `step_dt` finishes the volumes when `volumes_pending` ([`geometry_refresh::refresh`]).
+    fn refresh(&mut self, world: &mut World, step_dt: Option<f64>, shifted: bool) -> geometry_refresh::Refreshed {
         geometry_refresh::refresh(
             &mut self.neighbours,
             &mut self.geometry,
@@ -170,7 +164,6 @@ impl Solver {
             self.params.geometry_tolerance,
             step_dt,
             shifted.then_some(&self.ws.shift[..]),
-            defer_volumes,
             &mut self.ws.xdot,
             &mut self.times.neighbours,
         )
@@ -226,7 +219,7 @@ impl Solver {
         // 2. Geometry at x_{n+1} (the neighbour search times itself). Without a shift the
         // amortised volume update is left to the kinematics pass, which reads the same Γ.
         let nb_before = self.times.neighbours;
-        let refreshed = self.refresh(world, Some(dt), shifting > 0, shifting == 0);
+        let refreshed = self.refresh(world, Some(dt), shifting > 0);
         info.rebuilt = refreshed.rebuilt;
         timer.lap(&mut self.times.geometry);
         self.times.geometry -= self.times.neighbours - nb_before;
