@@ -50,7 +50,7 @@ fn setup(dx: f64, width: f64, depth: f64, morton: bool) -> (World, Solver) {
     let a = 45f64.to_radians();
     let mut s = RigidSphere::new(Vec3::new(0.0, 0.0, top + 50e-6 - 0.5e-6), 100e-6, 3100.0);
     s.velocity = Vec3::new(a.cos(), 0.0, -a.sin()) * 55.0;
-    world.sphere = Some(s);
+    world.erodents = vec![fvpm::solver::Erodent::new(0, s)];
     // Into the contact phase before measuring.
     for _ in 0..100 {
         let dt = solver.stable_dt(&world);

@@ -26,7 +26,8 @@
 //!   (linear hardening, Cowper–Symonds, Johnson–Cook) and damage `D = Σ Δε̄ᵖ/ε_f`.
 //! * **Contact** (§5): Hertz-based penalty `f = k_p (4/3)E*√R* δ^{3/2}` per particle, Coulomb
 //!   friction with a Mindlin stick spring, a translating sphere (the study's equation of
-//!   motion; spin optional); removal at `D ≥ 1`, the eroded mass being the removed particles'
+//!   motion; spin optional), one after another or overlapping (`erodent.launch_interval`, several
+//!   erodents in flight, erodent–erodent contact neglected); removal at `D ≥ 1`, the eroded mass being the removed particles'
 //!   mass, the neighbours' volume growth booked as void volume (§6.3).
 //! * **Time integration** (§4.4): kick–drift–kick with one geometry evaluation per step,
 //!   `Δt = C min Δxᵢ/(c_L + |uᵢ|)` and the contact limit; the geometry of a sphere is

@@ -47,6 +47,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("erodent.seed", "–"),
     ("erodent.spot_diameter", "m"),
     ("erodent.start_gap", "m"),
+    ("erodent.launch_interval", "s"),
     ("numerics.cfl", "–"),
     ("numerics.output_interval", "steps"),
     ("numerics.penalty_factor", "–"),

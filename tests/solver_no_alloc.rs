@@ -77,7 +77,7 @@ fn allocations_during_impact(tolerance: f64, warm: usize, steps: usize) -> (u64,
     let c = 0.5 * (nx - 1) as f64 * dx;
     let mut sp = RigidSphere::new(Vec3::new(c, c, top + r - 0.01 * dx), 2.0 * r, 3100.0);
     sp.velocity = Vec3::new(40.0, 0.0, -60.0);
-    w.sphere = Some(sp);
+    w.erodents = vec![fvpm::solver::Erodent::new(0, sp)];
     for _ in 0..warm {
         let dt = s.stable_dt(&w);
         s.step(&mut w, dt).expect("warm-up step");

@@ -57,7 +57,7 @@ fn oblique_with(speed: f64, angle_deg: f64, mu: f64, rotation: bool, cfl: f64) -
     sphere.velocity = dir * speed;
     let v_in = sphere.velocity;
     let m_s = sphere.mass;
-    w.sphere = Some(sphere);
+    w.erodents = vec![fvpm::solver::Erodent::new(0, sphere)];
     let p0 = w.particles.total_momentum() + v_in * m_s;
     let (mut jn, mut jt, mut touched, mut free) = (0.0, Vec3::zeros(), false, 0);
     let mut jm = [0.0f64; 2];
@@ -75,7 +75,7 @@ fn oblique_with(speed: f64, angle_deg: f64, mu: f64, rotation: bool, cfl: f64) -
             break;
         }
     }
-    let sp = w.sphere.clone().expect("sphere");
+    let sp = w.sphere().cloned().expect("sphere");
     let p1 = w.particles.total_momentum() + sp.velocity * m_s + w.support_impulse;
     let scale = m_s * speed;
     Outcome {
@@ -186,4 +186,61 @@ fn a_spinning_sphere_takes_less_friction_impulse_than_a_translating_one() {
     eprintln!("VERIFY name=contact.rolling_caps_friction measured={jr:e} expected={rolling:e} tolerance=0.05 unit=N·s cmp=info test=a_spinning_sphere_takes_less_friction_impulse_than_a_translating_one");
     assert!(jr < 0.9 * jt, "spin must cap the friction impulse: {jr:.4e} vs {jt:.4e}");
     assert!(jr <= rolling * 1.05, "spinning: J_t {jr:.4e} above the rolling bound {rolling:.4e}");
+}
+
+/// Two spheres in contact with the block at once (overlapping impacts, `erodent.launch_interval`):
+/// normal impacts at the mirror points x = ±18 µm of the symmetric block. The momentum of
+/// target, both spheres and support is conserved to round-off, each sphere takes exactly its
+/// own contact reaction, and the rebounds are mirror images of each other.
+#[test]
+fn two_spheres_in_contact_at_once_conserve_momentum_and_rebound_as_mirror_images() {
+    let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
+    let spec = TargetSpec {
+        finest_spacing: 4.0e-6,
+        levels: 2,
+        kappa: 1.05,
+        fine_width: 64.0e-6,
+        fine_depth: 24.0e-6,
+        buffer_layers: 3,
+        fixed_layers: 1,
+        damping_layers: 0,
+    };
+    let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: 0.002, cfl: 0.3, ..Default::default() };
+    let (mut w, mut s): (World, Solver) = setup(spec.build(), mat.clone(), params, contact_for(&mat, 100.0, 0.0));
+    let top =
+        w.particles.position.iter().zip(&w.particles.support_radius).map(|(x, h)| x.z + h).fold(f64::MIN, f64::max);
+    let r = 15.0e-6;
+    let launch = |x: f64, k: usize| {
+        let mut sp = RigidSphere::new(Vec3::new(x, 0.0, top + r + 0.2e-6), 2.0 * r, 3100.0);
+        sp.velocity = Vec3::new(0.0, 0.0, -55.0);
+        fvpm::solver::Erodent::new(k, sp)
+    };
+    w.erodents = vec![launch(-18.0e-6, 0), launch(18.0e-6, 1)];
+    let m_s = w.erodents[0].sphere.mass;
+    let spheres = |w: &World| w.erodents.iter().map(|e| e.sphere.velocity * m_s).sum::<Vec3>();
+    let p0 = w.particles.total_momentum() + spheres(&w);
+    let (mut both, mut touched, mut free) = (0, false, 0);
+    for _ in 0..20_000 {
+        let dt = s.stable_dt(&w);
+        let info = s.step(&mut w, dt).expect("step");
+        let c: Vec<u32> = w.erodents.iter().map(|e| e.contact.contacts).collect();
+        both += usize::from(c.iter().all(|&n| n > 0));
+        // The step's sums are the two spheres' own figures added.
+        assert_eq!(info.contacts, c.iter().sum::<u32>());
+        let f: Vec3 = w.erodents.iter().map(|e| e.force).sum();
+        assert!((info.contact_force - f).norm() <= 1e-12 * f.norm().max(1e-30));
+        touched |= info.contacts > 0;
+        free = if touched && info.contacts == 0 { free + 1 } else { 0 };
+        if free > 20 {
+            break;
+        }
+    }
+    assert!(both > 50, "the spheres were in contact together for only {both} steps");
+    let p1 = w.particles.total_momentum() + spheres(&w) + w.support_impulse;
+    let err = (p1 - p0).norm() / (2.0 * m_s * 55.0);
+    assert!(err < 1e-12, "momentum error {err:e} of the incoming momentum");
+    let (a, b) = (w.erodents[0].sphere.velocity, w.erodents[1].sphere.velocity);
+    assert!(a.z > 0.0 && b.z > 0.0, "both rebound: {a:?} {b:?}");
+    let mirror = (Vec3::new(-a.x, a.y, a.z) - b).norm() / b.norm();
+    assert!(mirror < 1e-6, "rebounds not mirror images: {a:?} vs {b:?} ({mirror:e})");
 }

@@ -180,6 +180,14 @@ pub struct Erodent {
     /// point of its flight line where it would first touch any material (crater lips included),
     /// m, ≥ 0 [1.0e-7].
     pub start_gap: f64,
+    /// Overlapping impacts: `0` launches each sphere once the previous impact has ended (the
+    /// sphere left, then the damped relaxation); `τ > 0` launches sphere k (0-based) at the
+    /// run's time `t = kτ`, whether or not earlier spheres are still in flight, with no
+    /// relaxation, as the reference study did ("contact between erodent particles is neglected
+    /// … allowing more frequent impacts"); erodent–erodent contact is neglected. An impact
+    /// ends once its sphere has left and every earlier impact has ended; its eroded mass is
+    /// what was removed since the previous impact ended. s, ≥ 0 \[0\].
+    pub launch_interval: f64,
 }
 
 impl Default for Erodent {
@@ -198,6 +206,7 @@ impl Default for Erodent {
             seed: 1,
             spot_diameter: 4.0e-5,
             start_gap: 1.0e-7,
+            launch_interval: 0.0,
         }
     }
 }

@@ -111,6 +111,7 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     }
     non_negative(file, "erodent.spot_diameter", e.spot_diameter)?;
     non_negative(file, "erodent.start_gap", e.start_gap)?;
+    non_negative(file, "erodent.launch_interval", e.launch_interval)?;
 
     // The finest box must hold every impact point plus a crater (target and erodent together),
     // and at low angles the downstream drift of the contact into a pit.

@@ -149,8 +149,13 @@ pub fn impact_record(
 ) -> ImpactRecord {
     let rec = &cur.recorder;
     let mass = case.erodent_mass();
-    let eroded = w.eroded_mass - cur.eroded_before;
-    let fails = &w.failures[cur.failures_before..];
+    // What happened since the previous impact ended (with sequential impacts: since this one
+    // began, nothing happening in between).
+    let (eroded_before, lost_before) =
+        done.last().map_or((0.0, 0.0), |r| (r.cumulative_eroded_mass_kg, r.cumulative_lost_domain_mass_kg));
+    let failures_before: usize = done.iter().map(|r| r.failed_particles).sum();
+    let eroded = w.eroded_mass - eroded_before;
+    let fails = &w.failures[failures_before.min(w.failures.len())..];
     let dmg = || fails.iter().filter(|f| !f.fragment);
     let vin = rec.v_in;
     let vout = cur.v_out;
@@ -174,7 +179,7 @@ pub fn impact_record(
         cumulative_erodent_mass_kg: cum_erodent,
         cumulative_eroded_mass_kg: w.eroded_mass,
         max_penalty_overlap_m: rec.max_penalty_overlap,
-        lost_domain_mass_kg: w.lost_domain_mass - cur.lost_domain_before,
+        lost_domain_mass_kg: w.lost_domain_mass - lost_before,
         cumulative_lost_domain_mass_kg: w.lost_domain_mass,
         contact_point_m: [rec.first_contact_point.x, rec.first_contact_point.y, rec.first_contact_point.z],
         local_angle_deg: rec.local_angle_deg,

@@ -7,7 +7,10 @@
 //! vibration while keeping residual stress, plastic strain and damage: it ends once the
 //! target's kinetic energy has stayed below `numerics.relaxation_energy_fraction` of the
 //! erodent's incoming energy for [`impacts::quiet_window`], at the latest after
-//! `numerics.relaxation_time`. After every impact `summary.json` and `impacts.csv` are
+//! `numerics.relaxation_time`. With overlapping impacts (`erodent.launch_interval` τ > 0, as the
+//! reference study did) sphere k is launched at `t = kτ` whether or not earlier spheres are
+//! still in flight, there is no relaxation, and an impact ends once its sphere has left and every
+//! earlier impact has ended. After every impact `summary.json` and `impacts.csv` are
 //! rewritten and `checkpoint.h5` is written atomically; a stop request (the caller's flag
 //! [`Simulation::stop`], which `cli` connects to SIGINT/SIGTERM) stops at the next step boundary
 //! with a checkpoint, so `--resume` continues bitwise where the run stopped.
@@ -33,7 +36,7 @@ use crate::contact::RigidSphere;
 use crate::error::FvpmError;
 use crate::io::summary::{ImpactRecord, RunStatus, Summary};
 use crate::math::Vec3;
-use crate::solver::{Solver, World};
+use crate::solver::{Erodent, Solver, World};
 pub use observer::{RunFiles, RunObserver};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -56,13 +59,15 @@ pub enum Phase {
         #[serde(default)]
         quiet_since: Option<f64>,
     },
+    /// Overlapping impacts: the sphere has left; the impact ends once every earlier one has.
+    Left,
 }
 
 impl Phase {
     /// Mass-proportional damping rate of the phase (1/s): `relax` while relaxing, else 0.
     pub fn damping(&self, relax: f64) -> f64 {
         match self {
-            Phase::Impact => 0.0,
+            Phase::Impact | Phase::Left => 0.0,
             Phase::Relax { .. } => relax,
         }
     }
@@ -71,7 +76,7 @@ impl Phase {
     /// (`numerics.relaxation_step_factor`) while relaxing, else 1.
     pub fn step_factor(&self, relax_factor: f64) -> f64 {
         match self {
-            Phase::Impact => 1.0,
+            Phase::Impact | Phase::Left => 1.0,
             Phase::Relax { .. } => relax_factor,
         }
     }
@@ -94,20 +99,14 @@ pub struct ImpactProgress {
     pub v_out: Vec3,
     /// Spin when it left (rad/s).
     pub spin_out: Vec3,
-    /// Eroded mass before the impact (kg).
-    pub eroded_before: f64,
-    /// Lost-domain diagnostic before the impact (kg).
-    #[serde(default)]
-    pub lost_domain_before: f64,
     /// The sphere was taken away at `numerics.max_impact_time` rather than having left.
     #[serde(default)]
     pub timed_out: bool,
     /// Steps of the approach (before the first contact), of the contact (until the sphere has
-    /// left) and of the relaxation.
+    /// left) and of the relaxation; with overlapping impacts a step counts in every impact in
+    /// flight.
     #[serde(default)]
     pub steps: [u64; 3],
-    /// Failure records before the impact.
-    pub failures_before: usize,
 }
 
 /// Everything of a run besides the particle arrays: the checkpoint's JSON part.
@@ -119,15 +118,20 @@ pub struct RunState {
     pub world: World,
     /// Finished impacts.
     pub impacts: Vec<ImpactRecord>,
-    /// Impact in progress.
-    pub current: Option<ImpactProgress>,
+    /// Impacts in progress, in index order: at most one with sequential impacts, several when
+    /// they overlap (`erodent.launch_interval`).
+    #[serde(default)]
+    pub in_flight: Vec<ImpactProgress>,
     /// Steps since the last field frame.
     pub steps_since_frame: u64,
     /// Wall time of earlier sessions of this run (s).
     pub wall_time_before: f64,
 }
 
-const STATE_FORMAT: &str = "fvpm-run-state-1";
+const STATE_FORMAT: &str = "fvpm-run-state-2";
+/// The format before overlapping impacts (one sphere, one impact in progress), read by
+/// [`migrate_state`].
+const STATE_FORMAT_1: &str = "fvpm-run-state-1";
 
 /// Output folder files.
 pub struct OutputFiles {
@@ -252,21 +256,16 @@ impl Simulation {
 
     fn impact_loop(&mut self, obs: &mut dyn RunObserver) -> Result<RunOutcome, FvpmError> {
         obs.on_start(self)?;
-        let n_impacts = self.case.erodent.impacts as usize;
         loop {
-            if self.state.current.is_none() {
-                let next = self.state.impacts.len();
-                if next >= n_impacts || self.steady_stop() {
-                    break;
-                }
-                self.begin_impact(next);
+            if !self.launch_due() {
+                break;
             }
             if self.stop.load(Ordering::Relaxed) || self.max_steps.is_some_and(|m| self.session.steps >= m) {
                 obs.on_stop(self, StopReason::Interrupted)?;
                 return Ok(RunOutcome::Interrupted);
             }
             let n = self.state.world.particles.len() as f64;
-            let (damping, factor) = self.state.current.as_ref().map_or((0.0, 1.0), |c| {
+            let (damping, factor) = self.state.in_flight.first().map_or((0.0, 1.0), |c| {
                 (
                     c.phase.damping(self.relax_damping),
                     c.phase.step_factor(self.case.numerics.effective_relaxation_step_factor()),
@@ -287,7 +286,7 @@ impl Simulation {
                 obs.on_frame_due(self)?;
                 self.state.steps_since_frame = 0;
             }
-            let finished = self.advance_phase(&info);
+            let finished = self.advance_phase(info.dt);
             obs.on_step(self, &info)?;
             if finished {
                 if interval == 0 {
@@ -302,11 +301,35 @@ impl Simulation {
         Ok(RunOutcome::Completed)
     }
 
-    /// [`impacts::energy_gain`] of the current impact, if the sphere is in flight.
+    /// Launches the sphere that is due, if any; returns `false` once the run is over. Sequential
+    /// impacts: the next one is due when none is in progress. Overlapping impacts
+    /// (`erodent.launch_interval` τ > 0): sphere k is due at `t = kτ`. No sphere is launched
+    /// beyond `erodent.impacts` or once erosion is steady (`steady.early_stop`); the run is
+    /// over when, besides, no impact is in progress.
+    fn launch_due(&mut self) -> bool {
+        let launched = self.state.impacts.len() + self.state.in_flight.len();
+        let tau = self.case.erodent.launch_interval;
+        let idle = self.state.in_flight.is_empty();
+        let due = if tau > 0.0 { self.state.world.time >= launched as f64 * tau } else { idle };
+        if !due && !idle {
+            return true;
+        }
+        let more = launched < self.case.erodent.impacts as usize && !self.steady_stop();
+        if due && more {
+            self.begin_impact(launched);
+            return true;
+        }
+        more || !idle
+    }
+
+    /// [`impacts::energy_gain`] of each sphere in flight.
     fn energy_gain(&self) -> Option<String> {
         let w = &self.state.world;
-        let (Some(sp), Some(cur)) = (w.sphere.as_ref(), self.state.current.as_ref()) else { return None };
-        impacts::energy_gain(sp, &cur.recorder, self.solver.params.gravity.norm(), cur.index, w.time)
+        let g = self.solver.params.gravity.norm();
+        w.erodents.iter().find_map(|e| {
+            let cur = self.state.in_flight.iter().find(|c| c.index == e.impact)?;
+            impacts::energy_gain(&e.sphere, &cur.recorder, g, cur.index, w.time)
+        })
     }
 
     fn steady_stop(&self) -> bool {
@@ -345,11 +368,8 @@ impl Simulation {
         sphere.position = touch - dir * (clear + e.start_gap / alpha.sin());
         sphere.velocity = dir * e.velocity;
         let recorder = ImpactRecorder::new(sphere.velocity, surface);
-        w.sphere = Some(sphere);
-        w.friction_springs.clear();
-        w.sphere_force = Vec3::zeros();
-        w.sphere_torque = Vec3::zeros();
-        self.state.current = Some(ImpactProgress {
+        w.erodents.push(Erodent::new(k, sphere));
+        self.state.in_flight.push(ImpactProgress {
             index: k,
             phase: Phase::Impact,
             t_start: w.time,
@@ -357,41 +377,56 @@ impl Simulation {
             free_steps: 0,
             v_out: Vec3::zeros(),
             spin_out: Vec3::zeros(),
-            eroded_before: w.eroded_mass,
-            lost_domain_before: w.lost_domain_mass,
             timed_out: false,
             steps: [0; 3],
-            failures_before: w.failures.len(),
         });
     }
 
-    /// Updates the impact's phase after a step; returns `true` when the impact is finished.
-    fn advance_phase(&mut self, info: &crate::solver::StepInfo) -> bool {
+    /// Updates the phases of the impacts in progress after a step and ends the oldest one once
+    /// it is over; returns `true` when an impact ended (at most one per step: a later impact
+    /// that is over waits for the next step).
+    fn advance_phase(&mut self, dt: f64) -> bool {
+        let overlap = self.case.erodent.launch_interval > 0.0;
+        let mut oldest_over = false;
+        for k in 0..self.state.in_flight.len() {
+            let over = self.advance_impact(k, overlap, dt);
+            oldest_over |= k == 0 && over;
+        }
+        if oldest_over {
+            self.end_oldest_impact();
+        }
+        oldest_over
+    }
+
+    /// Updates the phase of the `k`-th impact in progress after a step of `dt`; returns whether
+    /// it is over.
+    fn advance_impact(&mut self, k: usize, overlap: bool, dt: f64) -> bool {
         let numerics = &self.case.numerics;
         let w = &mut self.state.world;
-        let Some(cur) = self.state.current.as_mut() else { return false };
+        let cur = &mut self.state.in_flight[k];
         match cur.phase {
             Phase::Impact => {
-                let Some(sp) = w.sphere.as_ref() else { return false };
-                if cur.recorder.contact_start.is_none() && info.contacts == 0 {
+                let Some(e) = w.erodents.iter().position(|e| e.impact == cur.index) else { return false };
+                let (sp, c) = (&w.erodents[e].sphere, w.erodents[e].contact);
+                if cur.recorder.contact_start.is_none() && c.contacts == 0 {
                     cur.steps[0] += 1;
                 } else {
                     cur.steps[1] += 1;
                 }
                 let z_low = sp.position.z - sp.radius;
-                if info.contacts > 0 {
-                    cur.recorder.note_first_contact(&sp.position, sp.radius, &info.normal_force_on_target);
+                if c.contacts > 0 {
+                    cur.recorder.note_first_contact(&sp.position, sp.radius, &c.normal_force_on_target);
                 }
                 cur.recorder.record(
                     w.time,
-                    info.dt,
-                    &info.contact_force,
-                    &info.friction_force,
+                    dt,
+                    &c.contact_force,
+                    &c.friction_force,
                     z_low,
-                    info.max_overlap,
-                    info.contacts > 0,
+                    c.max_overlap,
+                    c.contacts > 0,
                 );
-                if cur.recorder.contact_start.is_some() && info.contacts == 0 {
+                if cur.recorder.contact_start.is_some() && c.contacts == 0 {
                     cur.free_steps += 1;
                 } else {
                     cur.free_steps = 0;
@@ -400,18 +435,21 @@ impl Simulation {
                     && sp.velocity.z > 0.0
                     && impacts::path_is_clear(&w.particles, &sp.position, &sp.velocity, sp.radius);
                 let timed_out = w.time - cur.t_start > numerics.max_impact_time;
-                if left || timed_out {
-                    cur.timed_out = !left;
-                    cur.v_out = sp.velocity;
-                    cur.spin_out = sp.angular_velocity;
-                    w.sphere = None;
-                    w.friction_springs.clear();
-                    w.sphere_force = Vec3::zeros();
-                    w.sphere_torque = Vec3::zeros();
-                    cur.phase = Phase::Relax { until: w.time + numerics.relaxation_time, quiet_since: None };
+                if !(left || timed_out) {
+                    return false;
                 }
+                cur.timed_out = !left;
+                cur.v_out = sp.velocity;
+                cur.spin_out = sp.angular_velocity;
+                w.erodents.remove(e);
+                if overlap {
+                    cur.phase = Phase::Left;
+                    return true;
+                }
+                cur.phase = Phase::Relax { until: w.time + numerics.relaxation_time, quiet_since: None };
                 false
             }
+            Phase::Left => true,
             Phase::Relax { until, quiet_since } => {
                 cur.steps[2] += 1;
                 let fraction = numerics.relaxation_energy_fraction;
@@ -423,19 +461,21 @@ impl Simulation {
                     settled = since.is_some_and(|t0| w.time - t0 >= impacts::quiet_window(self.relax_damping));
                     cur.phase = Phase::Relax { until, quiet_since: since };
                 }
-                if w.time < until && !settled {
-                    return false;
-                }
-                let cur = self.state.current.take().expect("current impact");
-                let mut rec = impacts::impact_record(&self.case, &cur, &self.points[cur.index], w, &self.state.impacts);
-                let s0 = &self.initial_surface;
-                let now = s0.same_grid(&w.particles);
-                let g = crater::crater_geometry(s0, &now);
-                (rec.crater_depth_m, rec.lip_height_m, rec.crater_volume_m3) = (g.depth_m, g.lip_height_m, g.volume_m3);
-                self.state.impacts.push(rec);
-                true
+                w.time >= until || settled
             }
         }
+    }
+
+    /// Ends the oldest impact in progress: its record, with the crater as it is now.
+    fn end_oldest_impact(&mut self) {
+        let cur = self.state.in_flight.remove(0);
+        let w = &self.state.world;
+        let mut rec = impacts::impact_record(&self.case, &cur, &self.points[cur.index], w, &self.state.impacts);
+        let s0 = &self.initial_surface;
+        let now = s0.same_grid(&w.particles);
+        let g = crater::crater_geometry(s0, &now);
+        (rec.crater_depth_m, rec.lip_height_m, rec.crater_volume_m3) = (g.depth_m, g.lip_height_m, g.volume_m3);
+        self.state.impacts.push(rec);
     }
 
     /// Rebuilds the solver from the world alone, exactly as `--resume` does from the checkpoint
@@ -531,7 +571,7 @@ pub fn fresh_state(world: World) -> RunState {
         format: STATE_FORMAT.into(),
         world,
         impacts: vec![],
-        current: None,
+        in_flight: vec![],
         steps_since_frame: 0,
         wall_time_before: 0.0,
     }
@@ -540,4 +580,101 @@ pub fn fresh_state(world: World) -> RunState {
 /// Checks a state read from a checkpoint.
 pub fn check_state_format(s: &RunState) -> bool {
     s.format == STATE_FORMAT
+}
+
+/// Rewrites the JSON of a checkpoint of format 1 (one sphere: `world.sphere`,
+/// `world.sphere_force`, `world.sphere_torque`, `world.friction_springs`; one impact:
+/// `current`) into the current format (`world.erodents`, `in_flight`), so that runs begun
+/// before overlapping impacts continue bitwise. Other formats are left as they are.
+pub fn migrate_state(v: &mut serde_json::Value) {
+    use serde_json::Value;
+    if v.get("format").and_then(Value::as_str) != Some(STATE_FORMAT_1) {
+        return;
+    }
+    let current = v.get_mut("current").map(Value::take).unwrap_or(Value::Null);
+    if let Some(w) = v.get_mut("world").and_then(Value::as_object_mut) {
+        let sphere = w.remove("sphere").unwrap_or(Value::Null);
+        let force = w.remove("sphere_force").unwrap_or(Value::Null);
+        let torque = w.remove("sphere_torque").unwrap_or(Value::Null);
+        let springs = w.remove("friction_springs").unwrap_or_else(|| Value::Array(vec![]));
+        let index = current.get("index").cloned().unwrap_or(Value::Null);
+        let erodents = if sphere.is_null() {
+            vec![]
+        } else {
+            vec![serde_json::json!({
+                "impact": index, "sphere": sphere, "force": force, "torque": torque, "friction_springs": springs,
+            })]
+        };
+        w.insert("erodents".into(), Value::Array(erodents));
+    }
+    if let Some(o) = v.as_object_mut() {
+        o.remove("current");
+        let in_flight = if current.is_null() { vec![] } else { vec![current] };
+        o.insert("in_flight".into(), Value::Array(in_flight));
+        o.insert("format".into(), Value::String(STATE_FORMAT.into()));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A state of the current format with one sphere in flight, and the same state written as
+    /// format 1 did (the sphere's fields in the world, the impact in `current`).
+    fn one_sphere_in_flight() -> (RunState, serde_json::Value) {
+        let mut world = World::default();
+        let mut sphere = RigidSphere::new(Vec3::new(1e-6, -2e-6, 5e-5), 1e-4, 3100.0);
+        sphere.velocity = Vec3::new(38.9, 0.0, -38.9);
+        let mut e = Erodent::new(7, sphere);
+        (e.force, e.torque) = (Vec3::new(0.1, 0.0, 2.0), Vec3::new(0.0, 1e-6, 0.0));
+        e.friction_springs = vec![(12, Vec3::new(1e-9, 0.0, 0.0))];
+        world.erodents.push(e);
+        let mut state = fresh_state(world);
+        state.in_flight.push(ImpactProgress {
+            index: 7,
+            phase: Phase::Impact,
+            t_start: 1e-6,
+            recorder: ImpactRecorder::new(Vec3::new(38.9, 0.0, -38.9), 2e-6),
+            free_steps: 3,
+            v_out: Vec3::zeros(),
+            spin_out: Vec3::zeros(),
+            timed_out: false,
+            steps: [4, 5, 0],
+        });
+        let mut old = serde_json::to_value(&state).expect("json");
+        let w = old["world"].as_object_mut().expect("world");
+        let e = w.remove("erodents").expect("erodents")[0].clone();
+        w.insert("sphere".into(), e["sphere"].clone());
+        w.insert("sphere_force".into(), e["force"].clone());
+        w.insert("sphere_torque".into(), e["torque"].clone());
+        w.insert("friction_springs".into(), e["friction_springs"].clone());
+        let current = old["in_flight"][0].clone();
+        let o = old.as_object_mut().expect("state");
+        o.remove("in_flight");
+        o.insert("current".into(), current);
+        o.insert("format".into(), STATE_FORMAT_1.into());
+        (state, old)
+    }
+
+    #[test]
+    fn a_format_1_state_with_a_sphere_in_flight_migrates_to_the_same_state() {
+        let (state, mut old) = one_sphere_in_flight();
+        migrate_state(&mut old);
+        let back: RunState = serde_json::from_value(old).expect("migrated state");
+        assert!(check_state_format(&back));
+        assert_eq!(back.world.erodents, state.world.erodents);
+        assert_eq!(back.in_flight, state.in_flight);
+        // Between impacts (no sphere, no impact) format 1 becomes an empty flight.
+        let mut between = serde_json::to_value(fresh_state(World::default())).expect("json");
+        let o = between.as_object_mut().expect("state");
+        o.remove("in_flight");
+        o.insert("current".into(), serde_json::Value::Null);
+        o.insert("format".into(), STATE_FORMAT_1.into());
+        let w = o.get_mut("world").and_then(serde_json::Value::as_object_mut).expect("world");
+        w.remove("erodents");
+        w.insert("sphere".into(), serde_json::Value::Null);
+        migrate_state(&mut between);
+        let back: RunState = serde_json::from_value(between).expect("migrated state");
+        assert!(back.world.erodents.is_empty() && back.in_flight.is_empty());
+    }
 }

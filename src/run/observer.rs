@@ -100,7 +100,7 @@ impl RunFiles {
     /// of earlier configurations, which the checkpoint cannot restore bit for bit, so resume
     /// stays bitwise identical to an uninterrupted run either way.
     fn checkpoint(sim: &Simulation, inside_impact_allowed: bool) -> Result<(), FvpmError> {
-        if !inside_impact_allowed && sim.solver.params.geometry_tolerance > 0.0 && sim.state.current.is_some() {
+        if !inside_impact_allowed && sim.solver.params.geometry_tolerance > 0.0 && !sim.state.in_flight.is_empty() {
             return Ok(());
         }
         let path = sim.out.checkpoint();

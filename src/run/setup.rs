@@ -322,7 +322,10 @@ pub fn prepare(
         let ck = out.checkpoint();
         let bad = |reason: String| FvpmError::Input(InputError::new(ck.display().to_string(), "--resume", reason));
         let (particles, json) = crate::io::checkpoint::read_checkpoint(&ck).map_err(|e| bad(e.to_string()))?;
-        let mut st: RunState = serde_json::from_str(&json).map_err(|e| bad(format!("not an fvpm run state: {e}")))?;
+        let mut v: serde_json::Value =
+            serde_json::from_str(&json).map_err(|e| bad(format!("not an fvpm run state: {e}")))?;
+        super::migrate_state(&mut v);
+        let mut st: RunState = serde_json::from_value(v).map_err(|e| bad(format!("not an fvpm run state: {e}")))?;
         if !super::check_state_format(&st) {
             return Err(bad(format!("unknown state format {:?}", st.format)));
         }

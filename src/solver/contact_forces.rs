@@ -7,16 +7,19 @@
 //! onto the sphere in ascending particle index, so the result does not depend on threads; the
 //! sphere receives exactly the negated sum of what the particles receive (momentum to round-off).
 
+use super::state::{ContactSummary, Erodent};
 use super::workspace::ContactScratch;
 use super::{StepInfo, World};
 use crate::contact::{friction, hertz, ContactParams};
 use crate::math::Vec3;
 use crate::neighbours::NeighbourSearch;
+use crate::particles::Particles;
 
-/// Contact forces of this step: adds them to `force` (per particle), sets `world.sphere_force`
-/// and `world.sphere_torque` (zero without a sphere), books their work on the target in
-/// `world.energy.contact_work`, replaces `world.friction_springs` with the springs of the
-/// particles now in contact (sorted by id), and fills the contact fields of `info`.
+/// Contact forces of this step: adds those of every erodent in flight, in launch order, to
+/// `force` (per particle); sets each erodent's `force`, `torque` and `contact` figures, replaces
+/// its `friction_springs` with the springs of the particles now in contact with it (sorted by
+/// id); books the work on the target in `world.energy.contact_work`, and fills the contact
+/// fields of `info` with the sums over the erodents (erodent–erodent contact is neglected).
 pub(super) fn apply_contact_forces(
     neighbours: &NeighbourSearch,
     cp: &ContactParams,
@@ -26,15 +29,43 @@ pub(super) fn apply_contact_forces(
     force: &mut [Vec3],
     info: &mut StepInfo,
 ) {
-    world.sphere_force = Vec3::zeros();
-    world.sphere_torque = Vec3::zeros();
-    let Some(sp) = world.sphere.as_ref() else { return };
+    if world.erodents.is_empty() {
+        return;
+    }
     let p = &world.particles;
     let h_max = p.support_radius.iter().cloned().fold(0.0, f64::max);
+    for e in world.erodents.iter_mut() {
+        erodent_contact(neighbours, cp, p, h_max, e, dt, scratch, force, &mut world.energy.contact_work);
+        let c = &e.contact;
+        info.contacts += c.contacts;
+        info.max_overlap = info.max_overlap.max(c.max_overlap);
+        info.contact_force += c.contact_force;
+        info.friction_force += c.friction_force;
+        info.normal_force_on_target += c.normal_force_on_target;
+        info.contact_force_magnitudes[0] += c.force_magnitudes[0];
+        info.contact_force_magnitudes[1] += c.force_magnitudes[1];
+    }
+}
+
+/// The contact of one erodent (module docs).
+#[allow(clippy::too_many_arguments)]
+fn erodent_contact(
+    neighbours: &NeighbourSearch,
+    cp: &ContactParams,
+    p: &Particles,
+    h_max: f64,
+    e: &mut Erodent,
+    dt: f64,
+    scratch: &mut ContactScratch,
+    force: &mut [Vec3],
+    contact_work: &mut f64,
+) {
+    let sp = &e.sphere;
     neighbours.query_ball_into(&p.position, &sp.position, sp.radius + h_max, &mut scratch.candidates);
     scratch.forces.clear();
     scratch.springs.clear();
-    let old_springs = &world.friction_springs;
+    let old_springs = &e.friction_springs;
+    let mut c = ContactSummary::default();
     for &iu in &scratch.candidates {
         let i = iu as usize;
         let rc = p.support_radius[i];
@@ -68,27 +99,29 @@ pub(super) fn apply_contact_forces(
             scratch.springs.push((id, spring));
         }
         scratch.forces.push((iu, nrm * fnm, ft));
-        info.max_overlap = info.max_overlap.max(delta);
+        c.max_overlap = c.max_overlap.max(delta);
     }
     // Fixed order: ascending particle index.
+    let (mut f_sphere, mut torque) = (Vec3::zeros(), Vec3::zeros());
     for &(iu, fnv, ft) in &scratch.forces {
         let i = iu as usize;
         let f = fnv + ft;
         force[i] += f;
         let lever = (p.position[i] - sp.position).normalize() * sp.radius;
-        world.sphere_force -= f;
-        world.sphere_torque -= lever.cross(&f);
-        info.friction_force -= ft;
-        info.normal_force_on_target += fnv;
-        info.contact_force_magnitudes[0] += fnv.norm();
-        info.contact_force_magnitudes[1] += ft.norm();
-        world.energy.contact_work += f.dot(&p.velocity[i]) * dt;
+        f_sphere -= f;
+        torque -= lever.cross(&f);
+        c.friction_force -= ft;
+        c.normal_force_on_target += fnv;
+        c.force_magnitudes[0] += fnv.norm();
+        c.force_magnitudes[1] += ft.norm();
+        *contact_work += f.dot(&p.velocity[i]) * dt;
     }
     // Springs of the particles in contact now, sorted by id for the next step's lookup
     // (copied, not swapped: each buffer then only grows when the contact count does).
     scratch.springs.sort_unstable_by_key(|s| s.0);
-    world.friction_springs.clear();
-    world.friction_springs.extend_from_slice(&scratch.springs);
-    info.contacts = scratch.forces.len() as u32;
-    info.contact_force = world.sphere_force;
+    e.friction_springs.clear();
+    e.friction_springs.extend_from_slice(&scratch.springs);
+    c.contacts = scratch.forces.len() as u32;
+    c.contact_force = f_sphere;
+    (e.force, e.torque, e.contact) = (f_sphere, torque, c);
 }

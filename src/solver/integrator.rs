@@ -13,7 +13,7 @@ use crate::particles::Particles;
 use rayon::prelude::*;
 
 /// First half kick and drift of the particles and of the sphere (with the forces of the last
-/// evaluation in `world.acceleration`, `world.sphere_force`, `world.sphere_torque`).
+/// evaluation in `world.acceleration` and each erodent's `force` and `torque`).
 pub(super) fn kick_and_drift(world: &mut World, shift: Option<&[Vec3]>, gravity: Vec3, rotation: bool, dt: f64) {
     let p = &mut world.particles;
     let acc = &world.acceleration;
@@ -35,18 +35,15 @@ pub(super) fn kick_and_drift(world: &mut World, shift: Option<&[Vec3]>, gravity:
             }
         });
     world.support_impulse += world.support_force * (0.5 * dt);
-    if let Some(sp) = world.sphere.as_mut() {
-        sp.velocity += (world.sphere_force / sp.mass + gravity) * (0.5 * dt);
-        if rotation {
-            sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
-        }
-        sp.position += sp.velocity * dt;
+    for e in world.erodents.iter_mut() {
+        e.kick(gravity, rotation, dt);
+        e.sphere.position += e.sphere.velocity * dt;
     }
 }
 
 /// Second half kick with the new forces: `aᵢ = (fᵢ/mᵢ) ∘ mask` (the velocity constraint of
 /// verification runs), the support's reaction from the fixed particles (summed in a fixed
-/// order), the sphere's kick from `world.sphere_force` and `world.sphere_torque`.
+/// order), each erodent's kick from its `force` and `torque`.
 pub(super) fn closing_kick(world: &mut World, force: &[Vec3], mask: Vec3, gravity: Vec3, rotation: bool, dt: f64) {
     let p = &mut world.particles;
     let n = p.len();
@@ -66,11 +63,8 @@ pub(super) fn closing_kick(world: &mut World, force: &[Vec3], mask: Vec3, gravit
     let reaction = crate::par::chunked_sum_vec3(n, |i| if fixed[i] { force[i] } else { Vec3::zeros() });
     world.support_force = reaction;
     world.support_impulse += reaction * (0.5 * dt);
-    if let Some(sp) = world.sphere.as_mut() {
-        sp.velocity += (world.sphere_force / sp.mass + gravity) * (0.5 * dt);
-        if rotation {
-            sp.angular_velocity += world.sphere_torque / sp.inertia() * (0.5 * dt);
-        }
+    for e in world.erodents.iter_mut() {
+        e.kick(gravity, rotation, dt);
     }
 }
 

@@ -38,7 +38,7 @@ pub use outcome::{StageTimes, StepError, StepInfo};
 pub use params::{
     SolverParams, DEFAULT_ALE, DEFAULT_CFL, DEFAULT_CONTACT_CFL, DEFAULT_CURVATURE_CLIP, DEFAULT_GEOMETRY_TOLERANCE,
 };
-pub use state::{EnergyBook, FailureRecord, World};
+pub use state::{ContactSummary, EnergyBook, Erodent, FailureRecord, World};
 pub use workspace::Workspace;
 
 use crate::contact::ContactParams;

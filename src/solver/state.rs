@@ -63,12 +63,11 @@ pub struct World {
     pub particles: Particles,
     /// Accelerations aᵢ of the last force evaluation (m/s²).
     pub acceleration: Vec<Vec3>,
-    /// The erodent in flight, if any.
-    pub sphere: Option<RigidSphere>,
-    /// Force on the sphere of the last evaluation (N).
-    pub sphere_force: Vec3,
-    /// Torque on the sphere of the last evaluation (N m).
-    pub sphere_torque: Vec3,
+    /// The erodents in flight, in launch order: at most one with sequential impacts, several
+    /// when impacts overlap (`erodent.launch_interval`; erodent–erodent contact is neglected,
+    /// as in the study).
+    #[serde(default)]
+    pub erodents: Vec<Erodent>,
     /// Physical time (s).
     pub time: f64,
     /// Steps taken.
@@ -91,8 +90,73 @@ pub struct World {
     pub energy: EnergyBook,
     /// Removed particles, in removal order.
     pub failures: Vec<FailureRecord>,
-    /// Tangential friction springs ξ (m) of the particles in contact with the sphere, sorted by
-    /// particle id ([`crate::contact::friction`]).
+}
+
+/// One erodent in flight and the contact state it carries from step to step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Erodent {
+    /// Index of its impact (0-based).
+    pub impact: usize,
+    /// The rigid sphere.
+    pub sphere: RigidSphere,
+    /// Contact force on the sphere of the last evaluation (N).
+    pub force: Vec3,
+    /// Contact torque on the sphere of the last evaluation (N m).
+    pub torque: Vec3,
+    /// Tangential friction springs ξ (m) of the particles in contact with this sphere, sorted
+    /// by particle id ([`crate::contact::friction`]).
     #[serde(default)]
     pub friction_springs: Vec<(ParticleId, Vec3)>,
+    /// Contact figures of the last evaluation (not checkpointed: each step sets them).
+    #[serde(skip)]
+    pub contact: ContactSummary,
+}
+
+impl Erodent {
+    /// Erodent of impact `impact`, not yet in contact.
+    pub fn new(impact: usize, sphere: RigidSphere) -> Self {
+        Erodent {
+            impact,
+            sphere,
+            force: Vec3::zeros(),
+            torque: Vec3::zeros(),
+            friction_springs: Vec::new(),
+            contact: ContactSummary::default(),
+        }
+    }
+
+    /// Half kick of the sphere with the last evaluation's contact force and torque:
+    /// `v ← v + ½Δt (F/m + g)`, and `ω ← ω + ½Δt T/I` when it may spin.
+    pub fn kick(&mut self, gravity: Vec3, rotation: bool, dt: f64) {
+        let sp = &mut self.sphere;
+        sp.velocity += (self.force / sp.mass + gravity) * (0.5 * dt);
+        if rotation {
+            sp.angular_velocity += self.torque / sp.inertia() * (0.5 * dt);
+        }
+    }
+}
+
+/// Contact figures of one erodent in one step (the per-sphere part of
+/// [`super::StepInfo`], which holds their sums over the erodents).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactSummary {
+    /// Particles in contact.
+    pub contacts: u32,
+    /// Largest penalty overlap δ (m).
+    pub max_overlap: f64,
+    /// Total contact force on the sphere (N).
+    pub contact_force: Vec3,
+    /// Friction part of the contact force on the sphere (N).
+    pub friction_force: Vec3,
+    /// Sum of the normal contact forces on the target particles (N).
+    pub normal_force_on_target: Vec3,
+    /// Σᵢ fₙ,ᵢ and Σᵢ |f_t,ᵢ| over the particles in contact (N).
+    pub force_magnitudes: [f64; 2],
+}
+
+impl World {
+    /// The oldest erodent's sphere in flight, if any (the only one with sequential impacts).
+    pub fn sphere(&self) -> Option<&RigidSphere> {
+        self.erodents.first().map(|e| &e.sphere)
+    }
 }

@@ -19,9 +19,12 @@ pub fn stable_dt(params: &SolverParams, contact: &ContactParams, c_long: f64, wo
         .map(|i| cfl * p.spacing[i] / (c + p.velocity[i].norm()))
         .reduce(|| f64::INFINITY, f64::min);
     let mut dt = acoustic;
-    if let Some(sp) = world.sphere.as_ref() {
+    if world.erodents.is_empty() {
+        return dt;
+    }
+    let h_max = p.support_radius.iter().cloned().fold(0.0, f64::max);
+    for sp in world.erodents.iter().map(|e| &e.sphere) {
         let cp = contact;
-        let h_max = p.support_radius.iter().cloned().fold(0.0, f64::max);
         for i in 0..p.len() {
             let d = (p.position[i] - sp.position).norm();
             let rc = p.support_radius[i];

@@ -76,7 +76,7 @@ impl fvpm::run::RunObserver for ContactProbe {
             self.t_on.get_or_insert(t - info.dt);
             self.t_off = t;
             self.f_peak = self.f_peak.max(info.contact_force.norm());
-            if let (Some(h), Some(sp)) = (self.history.as_mut(), sim.state.world.sphere.as_ref()) {
+            if let (Some(h), Some(sp)) = (self.history.as_mut(), sim.state.world.sphere()) {
                 h.push((t, sp.position.z, info.contact_force.norm()));
             }
         }

@@ -1,0 +1,103 @@
+//! Overlapping impacts (`erodent.launch_interval`, issue 16): sphere k is launched at t = kτ
+//! whether or not earlier spheres are still in flight, with no relaxation, as the reference
+//! study did. Through the real impact loop on the tiny case: several spheres fly together, the
+//! records come in impact order and partition the eroded mass, the run takes fewer steps than
+//! the sequential one, and a run stopped with spheres in flight resumes bitwise.
+use fvpm::case::ResolvedCase;
+use fvpm::io::summary::{read_impacts_csv, read_summary, ImpactRecord};
+use fvpm::run::{RunObserver, RunOutcome, Simulation};
+use fvpm::solver::StepInfo;
+use std::path::{Path, PathBuf};
+
+const TINY4: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/tiny-4impacts.toml");
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fvpm-overlap-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn tiny(launch_interval: f64) -> ResolvedCase {
+    let mut c = fvpm::case::load_case(Path::new(TINY4)).expect("tiny case");
+    c.erodent.launch_interval = launch_interval;
+    c
+}
+
+/// Most erodents in flight at once, over the run.
+#[derive(Default)]
+struct InFlight {
+    most: usize,
+}
+
+impl RunObserver for InFlight {
+    fn on_step(&mut self, sim: &Simulation, _info: &StepInfo) -> Result<(), fvpm::error::FvpmError> {
+        self.most = self.most.max(sim.state.world.erodents.len());
+        Ok(())
+    }
+}
+
+fn run(case: ResolvedCase, dir: &Path, obs: &mut dyn RunObserver) -> (Vec<ImpactRecord>, u64) {
+    let mut sim = fvpm::run::prepare(case, "overlap", None, dir, false, -1).expect("prepare");
+    assert_eq!(sim.run_with(obs).expect("run"), RunOutcome::Completed);
+    (sim.state.impacts.clone(), sim.state.world.steps)
+}
+
+#[test]
+fn overlapping_impacts_fly_together_keep_the_records_in_order_and_take_fewer_steps() {
+    // 40 ns between launches: shorter than the tiny case's contact (≈ 60–80 ns).
+    let mut probe = InFlight::default();
+    let (rows, steps) = run(tiny(4.0e-8), &scratch("together"), &mut probe);
+    let (seq_rows, seq_steps) = run(tiny(0.0), &scratch("sequential"), &mut InFlight::default());
+    assert!(probe.most >= 2, "at most {} sphere in flight at once", probe.most);
+    assert_eq!(rows.len(), 4);
+    assert_eq!(seq_rows.len(), 4);
+    let mut eroded = 0.0;
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.index, k, "records out of impact order");
+        assert_eq!(r.steps_relaxation, 0, "impact {k} relaxed");
+        assert!(r.contact_time_s > 0.0 && r.max_normal_force_n > 0.0, "impact {k} made no contact");
+        assert!(r.v_out_m_per_s[2] > 0.0, "impact {k} did not rebound: {:?}", r.v_out_m_per_s);
+        eroded += r.eroded_mass_kg;
+        assert!(
+            (eroded - r.cumulative_eroded_mass_kg).abs() <= 1e-12 * r.cumulative_eroded_mass_kg.max(1e-30),
+            "impact {k}: per-impact eroded masses do not add up to the cumulative one"
+        );
+    }
+    // The first sphere meets a fresh target either way; its peak force is that of the
+    // sequential run until the second sphere's waves arrive, so within 5 %.
+    let (f, f0) = (rows[0].max_normal_force_n, seq_rows[0].max_normal_force_n);
+    assert!((f / f0 - 1.0).abs() < 0.05, "first impact's peak force {f:e} N vs {f0:e} N sequential");
+    assert!(
+        (steps as f64) < 0.75 * seq_steps as f64,
+        "overlapping run took {steps} steps, the sequential one {seq_steps}"
+    );
+}
+
+#[test]
+fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
+    let whole = scratch("whole");
+    let mut sim = fvpm::run::prepare(tiny(4.0e-8), "overlap", None, &whole, false, -1).expect("prepare");
+    assert_eq!(sim.run().expect("run"), RunOutcome::Completed);
+    let steps = sim.state.world.steps;
+
+    let part = scratch("part");
+    let mut sim = fvpm::run::prepare(tiny(4.0e-8), "overlap", None, &part, false, -1).expect("prepare");
+    // Stop after about two thirds of the steps: past the first impact's end, others in flight.
+    sim.max_steps = Some(2 * steps / 3);
+    assert_eq!(sim.run().expect("run"), RunOutcome::Interrupted);
+    assert!(!sim.state.impacts.is_empty() && !sim.state.in_flight.is_empty(), "not stopped between impacts");
+    let mut sim = fvpm::run::prepare(tiny(4.0e-8), "overlap", None, &part, true, -1).expect("resume");
+    assert_eq!(sim.run().expect("resumed run"), RunOutcome::Completed);
+
+    let (a, b) = (read_impacts_csv(&whole).expect("csv"), read_impacts_csv(&part).expect("csv"));
+    assert_eq!(a.len(), 4);
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        let bits = |r: &ImpactRecord| {
+            [r.restitution, r.max_normal_force_n, r.contact_time_s, r.cumulative_eroded_mass_kg, r.crater_depth_m]
+                .map(f64::to_bits)
+        };
+        assert_eq!(bits(x), bits(y), "impact {k} differs after the resume");
+    }
+    let (s, t) = (read_summary(&whole).expect("summary"), read_summary(&part).expect("summary"));
+    assert_eq!((s.steps, s.target_mass_kg.to_bits()), (t.steps, t.target_mass_kg.to_bits()));
+}
