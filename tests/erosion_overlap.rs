@@ -23,15 +23,18 @@ fn tiny(launch_interval: f64) -> ResolvedCase {
     c
 }
 
-/// Most erodents in flight at once, over the run.
+/// Most erodents in flight at once, and the steps in which two or more touched the target.
 #[derive(Default)]
 struct InFlight {
     most: usize,
+    together: usize,
 }
 
 impl RunObserver for InFlight {
     fn on_step(&mut self, sim: &Simulation, _info: &StepInfo) -> Result<(), fvpm::error::FvpmError> {
-        self.most = self.most.max(sim.state.world.erodents.len());
+        let e = &sim.state.world.erodents;
+        self.most = self.most.max(e.len());
+        self.together += usize::from(e.iter().filter(|e| e.contact.contacts > 0).count() >= 2);
         Ok(())
     }
 }
@@ -44,11 +47,12 @@ fn run(case: ResolvedCase, dir: &Path, obs: &mut dyn RunObserver) -> (Vec<Impact
 
 #[test]
 fn overlapping_impacts_fly_together_keep_the_records_in_order_and_take_fewer_steps() {
-    // 40 ns between launches: shorter than the tiny case's contact (≈ 60–80 ns).
+    // 20 ns between launches: shorter than the tiny case's contact (≈ 35 ns).
     let mut probe = InFlight::default();
-    let (rows, steps) = run(tiny(4.0e-8), &scratch("together"), &mut probe);
+    let (rows, steps) = run(tiny(2.0e-8), &scratch("together"), &mut probe);
     let (seq_rows, seq_steps) = run(tiny(0.0), &scratch("sequential"), &mut InFlight::default());
     assert!(probe.most >= 2, "at most {} sphere in flight at once", probe.most);
+    assert!(probe.together > 10, "two spheres touched the target together in {} steps only", probe.together);
     assert_eq!(rows.len(), 4);
     assert_eq!(seq_rows.len(), 4);
     let mut eroded = 0.0;
@@ -73,20 +77,27 @@ fn overlapping_impacts_fly_together_keep_the_records_in_order_and_take_fewer_ste
     );
 }
 
+/// With friction, so the checkpoint also carries the friction springs of the spheres in flight.
+fn tiny_with_friction() -> ResolvedCase {
+    let mut c = tiny(2.0e-8);
+    c.erodent.friction = 0.5;
+    c
+}
+
 #[test]
 fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
     let whole = scratch("whole");
-    let mut sim = fvpm::run::prepare(tiny(4.0e-8), "overlap", None, &whole, false, -1).expect("prepare");
+    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &whole, false, -1).expect("prepare");
     assert_eq!(sim.run().expect("run"), RunOutcome::Completed);
     let steps = sim.state.world.steps;
 
     let part = scratch("part");
-    let mut sim = fvpm::run::prepare(tiny(4.0e-8), "overlap", None, &part, false, -1).expect("prepare");
+    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, false, -1).expect("prepare");
     // Stop after about two thirds of the steps: past the first impact's end, others in flight.
     sim.max_steps = Some(2 * steps / 3);
     assert_eq!(sim.run().expect("run"), RunOutcome::Interrupted);
     assert!(!sim.state.impacts.is_empty() && !sim.state.in_flight.is_empty(), "not stopped between impacts");
-    let mut sim = fvpm::run::prepare(tiny(4.0e-8), "overlap", None, &part, true, -1).expect("resume");
+    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, true, -1).expect("resume");
     assert_eq!(sim.run().expect("resumed run"), RunOutcome::Completed);
 
     let (a, b) = (read_impacts_csv(&whole).expect("csv"), read_impacts_csv(&part).expect("csv"));
