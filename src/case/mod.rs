@@ -52,8 +52,11 @@ pub const MODEL_NAMES: [&str; crate::material::ModelName::ALL.len()] = {
     out
 };
 
-/// Default of `numerics.relaxation_step_factor` (issue 16's validation, BENCHMARKS.md).
-pub const DEFAULT_RELAXATION_STEP_FACTOR: f64 = 1.6;
+/// Default of `numerics.relaxation_step_factor`: 1, the acoustic step. 1.6 (the default of the
+/// ninth and tenth sessions) doubled the removed particles of the coarse validation case and
+/// gave every seed a fragment of ≈ 140 particles that neither factor 1 nor no relaxation at all
+/// produce (BENCHMARKS.md, "The relaxation's longer step made damage").
+pub const DEFAULT_RELAXATION_STEP_FACTOR: f64 = 1.0;
 
 /// The built-in quickstart case (`cases/quickstart.toml`), run by `fvpm run` without a case file.
 pub const QUICKSTART: &str = include_str!("../../cases/quickstart.toml");
@@ -242,10 +245,11 @@ pub struct Numerics {
     /// lowest thickness mode, in [0, 1); 0 = always relax for `relaxation_time` \[1e-4\].
     pub relaxation_energy_fraction: f64,
     /// Time step of the relaxation as a multiple of the acoustic step `cfl`·Δx/c_L, ≥ 1, capped
-    /// at 1/`cfl` (an acoustic factor of at most 1): the sphere has left, so no contact limit applies, and the explicit
-    /// scheme is stable up to an acoustic factor between 0.8 and 1.0. 1.6 (acoustic 0.72 at the
-    /// default cfl) was validated on 3 seeds × 60 impacts (BENCHMARKS.md); 1 steps the
-    /// relaxation like the impact \[1.6\].
+    /// at 1/`cfl` (an acoustic factor of at most 1): the sphere has left, so no contact limit
+    /// applies. 1 steps the relaxation like the impact. Larger factors are not physics-neutral:
+    /// 1.6 (acoustic 0.72 at the default cfl) doubled the damage-driven removals of the coarse
+    /// validation case over 60 impacts, although its first impacts and its steady-rate interval
+    /// matched (BENCHMARKS.md) \[1\].
     pub relaxation_step_factor: f64,
     /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
     /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
