@@ -24,6 +24,21 @@ struct Outcome {
     radius: f64,
 }
 
+/// The block of these tests: 4 µm finest spacing, 2 levels, 64 × 24 µm fine region (≈ 2 k
+/// particles), no absorbing layers.
+fn elastic_block() -> TargetSpec {
+    TargetSpec {
+        finest_spacing: 4.0e-6,
+        levels: 2,
+        kappa: 1.05,
+        fine_width: 64.0e-6,
+        fine_depth: 24.0e-6,
+        buffer_layers: 3,
+        fixed_layers: 1,
+        damping_layers: 0,
+    }
+}
+
 /// A 60 µm rigid SiC sphere at `speed` and `angle_deg` on an elastic Ti-6Al-4V block
 /// (yield out of reach), friction `mu`; ≈ 2 k particles. Translating only (the default).
 fn oblique(speed: f64, angle_deg: f64, mu: f64) -> Outcome {
@@ -33,17 +48,7 @@ fn oblique(speed: f64, angle_deg: f64, mu: f64) -> Outcome {
 /// As [`oblique`], with the sphere's spin switched on or off and the acoustic CFL number given.
 fn oblique_with(speed: f64, angle_deg: f64, mu: f64, rotation: bool, cfl: f64) -> Outcome {
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
-    let dx = 4.0e-6;
-    let spec = TargetSpec {
-        finest_spacing: dx,
-        levels: 2,
-        kappa: 1.05,
-        fine_width: 64.0e-6,
-        fine_depth: 24.0e-6,
-        buffer_layers: 3,
-        fixed_layers: 1,
-        damping_layers: 0,
-    };
+    let spec = elastic_block();
     let c = fvpm::contact::ContactParams { rotation, ..contact_for(&mat, 100.0, mu) };
     let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: 0.002, cfl, ..Default::default() };
     let (mut w, mut s): (World, Solver) = setup(spec.build(), mat, params, c);
@@ -195,16 +200,7 @@ fn a_spinning_sphere_takes_less_friction_impulse_than_a_translating_one() {
 #[test]
 fn two_spheres_in_contact_at_once_conserve_momentum_and_rebound_as_mirror_images() {
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
-    let spec = TargetSpec {
-        finest_spacing: 4.0e-6,
-        levels: 2,
-        kappa: 1.05,
-        fine_width: 64.0e-6,
-        fine_depth: 24.0e-6,
-        buffer_layers: 3,
-        fixed_layers: 1,
-        damping_layers: 0,
-    };
+    let spec = elastic_block();
     let params = SolverParams { gravity: Vec3::zeros(), geometry_tolerance: 0.002, cfl: 0.3, ..Default::default() };
     let (mut w, mut s): (World, Solver) = setup(spec.build(), mat.clone(), params, contact_for(&mat, 100.0, 0.0));
     let top =
