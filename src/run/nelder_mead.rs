@@ -44,6 +44,16 @@
 //! [`NelderMeadOptions::max_evaluations`] values have been computed. The budget only decides when
 //! to stop, never which point comes next, so a run with a larger budget repeats the points of a
 //! smaller one and then goes on.
+//!
+//! # Why not a crate's Nelder–Mead
+//!
+//! `argmin`'s `NelderMead` (the well-kept general one) was weighed and not adopted: it has no
+//! bounds (D2, D3 and μ must stay in their physical ranges, here by projection), it stops on
+//! the standard deviation of the vertex values only (no simplex-size test, which a step-valued
+//! objective needs: its values can tie while the simplex is still wide), its budget counts
+//! iterations rather than the evaluations that cost a sweep each, and an objective error or a
+//! non-finite value is not ranked but ends the run. Each would need a wrapper as long as this
+//! file, and the calibration's resume relies on the exact sequence of points documented above.
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use std::cmp::Ordering;

@@ -1,10 +1,13 @@
-//! Progress on stderr: a self-updating line on a terminal, periodic log lines otherwise.
+//! Progress on stderr: a progress bar of the impacts on a terminal (the `indicatif` crate),
+//! periodic log lines otherwise (a log file, a sweep's worker). Output only: nothing here
+//! touches the run's state, so results do not depend on it.
 
 use super::observer::RunObserver;
 use super::{Simulation, StopReason};
 use crate::error::FvpmError;
 use crate::io::summary::ImpactRecord;
 use crate::solver::StepInfo;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
@@ -12,7 +15,8 @@ use std::time::Instant;
 pub struct Progress {
     verbosity: i8,
     total: usize,
-    tty: bool,
+    /// The bar, on a terminal (`None`: log lines).
+    bar: Option<ProgressBar>,
     last: Instant,
     started: Instant,
     /// Impacts already done when this session started (a resumed run), and the time the
@@ -23,14 +27,14 @@ pub struct Progress {
 impl Progress {
     /// New reporter for `total` impacts (`verbosity < 0`: silent).
     pub fn new(verbosity: i8, total: usize) -> Self {
-        Progress {
-            verbosity,
-            total,
-            tty: std::io::stderr().is_terminal(),
-            last: Instant::now(),
-            started: Instant::now(),
-            done_at_start: None,
-        }
+        let bar = (verbosity >= 0 && std::io::stderr().is_terminal()).then(|| {
+            let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+            if let Ok(style) = ProgressStyle::with_template("{bar:30} impacts {pos}/{len} | {msg}") {
+                bar.set_style(style);
+            }
+            bar
+        });
+        Progress { verbosity, total, bar, last: Instant::now(), started: Instant::now(), done_at_start: None }
     }
 
     /// Called after every step; prints at most every 0.5 s (terminal) or 10 s (log).
@@ -38,7 +42,7 @@ impl Progress {
         if self.verbosity < 0 {
             return;
         }
-        let every = if self.tty { 0.5 } else { 10.0 };
+        let every = if self.bar.is_some() { 0.5 } else { 10.0 };
         if self.last.elapsed().as_secs_f64() < every {
             return;
         }
@@ -54,12 +58,12 @@ impl Progress {
             let per_impact = self.started.elapsed().as_secs_f64() / finished as f64;
             format!("{:.0} s", per_impact * (self.total.saturating_sub(done)) as f64)
         };
-        let line = format!("impact {}/{} | step {steps} | {rate:.0} steps/s | ETA {eta}", done + 1, self.total);
-        let mut e = std::io::stderr();
-        if self.tty {
-            let _ = write!(e, "\r{line}   ");
-        } else {
-            let _ = writeln!(e, "{line}");
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(done as u64);
+                bar.set_message(format!("step {steps} | {rate:.0} steps/s | ETA {eta}"));
+            }
+            None => eprintln!("impact {}/{} | step {steps} | {rate:.0} steps/s | ETA {eta}", done + 1, self.total),
         }
     }
 
@@ -69,12 +73,7 @@ impl Progress {
             return;
         }
         if let Some(r) = rec {
-            let mut e = std::io::stderr();
-            if self.tty {
-                let _ = write!(e, "\r");
-            }
-            let _ = writeln!(
-                e,
+            let line = format!(
                 "impact {}/{} done: contact {:.1} ns, F_max {:.3} N, e = {:.3}, eroded {:.3e} kg",
                 r.index + 1,
                 self.total,
@@ -83,13 +82,23 @@ impl Progress {
                 r.restitution,
                 r.eroded_mass_kg
             );
+            match &self.bar {
+                // Printed above the bar, which stays at the bottom.
+                Some(bar) => {
+                    bar.println(line);
+                    bar.set_position((r.index + 1) as u64);
+                }
+                None => {
+                    let _ = writeln!(std::io::stderr(), "{line}");
+                }
+            }
         }
     }
 
-    /// Called at the end of the run.
+    /// Called at the end of the run: clears the bar (log lines need nothing).
     pub fn finish(&mut self) {
-        if self.verbosity >= 0 && self.tty {
-            let _ = writeln!(std::io::stderr());
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
         }
     }
 }
@@ -107,10 +116,11 @@ impl RunObserver for Progress {
     }
 
     fn on_stop(&mut self, sim: &Simulation, why: StopReason) -> Result<(), FvpmError> {
+        // The bar goes before anything else is printed (the result block, a failure's reason).
+        self.finish();
         if why != StopReason::Completed {
             return Ok(());
         }
-        self.finish();
         if self.verbosity > 0 {
             let t = &sim.solver.times;
             eprintln!(

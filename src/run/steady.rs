@@ -59,6 +59,8 @@
 //! fit), so a run can show its current estimate; with fewer than 3 usable points they are 0,
 //! 0 and `None`.
 
+use statrs::distribution::ContinuousCDF;
+
 /// Settings of the steady-state detection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SteadyParams {
@@ -253,134 +255,33 @@ pub fn detect_steady(
     }
 }
 
-/// ln Γ(z) for z > 0 (Lanczos, g = 7, 9 terms; relative error ≈ 1e-15).
-fn ln_gamma(z: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if z < 0.5 {
-        // Reflection: Γ(z) Γ(1 − z) = π / sin(π z).
-        return (std::f64::consts::PI / (std::f64::consts::PI * z).sin()).ln() - ln_gamma(1.0 - z);
-    }
-    let z = z - 1.0;
-    let mut a = C[0];
-    let t = z + G + 0.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (z + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (z + 0.5) * t.ln() - t + a.ln()
-}
-
-/// Continued fraction of the incomplete beta function (modified Lentz; Numerical Recipes
-/// `betacf`), converged to 1e-15 or 300 terms.
-fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
-    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
-    let mut c = 1.0;
-    let mut d = 1.0 / floored(1.0 - qab * x / qap);
-    let mut h = d;
-    for m in 1..=300 {
-        let m = m as f64;
-        let m2 = 2.0 * m;
-        // The even and the odd term of the fraction.
-        h *= lentz_step(m * (b - m) * x / ((qam + m2) * (a + m2)), &mut c, &mut d);
-        let del = lentz_step(-(a + m) * (qab + m) * x / ((a + m2) * (qap + m2)), &mut c, &mut d);
-        h *= del;
-        if (del - 1.0).abs() < 1e-15 {
-            break;
-        }
-    }
-    h
-}
-
-/// One modified-Lentz update with the fraction's coefficient `aa`: `d ← 1/(1 + aa d)`,
-/// `c ← 1 + aa/c` (both kept off zero); returns the factor `d c` of the partial value.
-#[inline]
-fn lentz_step(aa: f64, c: &mut f64, d: &mut f64) -> f64 {
-    *d = 1.0 / floored(1.0 + aa * *d);
-    *c = floored(1.0 + aa / *c);
-    *d * *c
-}
-
-/// `v`, or the floor 1e-300 of the Lentz method where `|v|` is below it (a zero denominator).
-#[inline]
-fn floored(v: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    if v.abs() < TINY {
-        TINY
-    } else {
-        v
-    }
-}
-
-/// Regularised incomplete beta function `I_x(a, b)`, `0 ≤ x ≤ 1`, `a, b > 0`.
-fn reg_inc_beta(a: f64, b: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    let front = ln_front.exp();
-    if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_cf(a, b, x) / a
-    } else {
-        1.0 - front * beta_cf(b, a, 1.0 - x) / b
-    }
-}
-
-/// Student t cumulative distribution `P(T ≤ t)` with `dof` degrees of freedom:
-/// `1 − ½ I_{ν/(ν+t²)}(ν/2, ½)` for `t ≥ 0`, symmetric for `t < 0`.
-pub fn student_t_cdf(t: f64, dof: f64) -> f64 {
-    let tail = 0.5 * reg_inc_beta(0.5 * dof, 0.5, dof / (dof + t * t));
-    if t >= 0.0 {
-        1.0 - tail
-    } else {
-        tail
-    }
-}
-
-/// Quantile `t(p, ν)` of the Student t distribution (`P(T ≤ t) = p`), `0 < p < 1`, `ν > 0`,
-/// by bisection on [`student_t_cdf`] to a relative 1e-13 (well inside the 1e-4 needed by the
-/// confidence intervals). Returns NaN for arguments outside those ranges.
+/// Quantile `t(p, ν)` of the Student t distribution (`P(T ≤ t) = p`), `0 < p < 1`, `ν > 0`:
+/// statrs' inverse (`t = ±√(ν(1 − y)/y)` with `y = I⁻¹_{2 min(p, 1−p)}(ν/2, ½)`, the inverse
+/// regularised incomplete beta function, AS 64 with Newton steps). Returns NaN for arguments
+/// outside those ranges.
 pub fn student_t_quantile(p: f64, dof: f64) -> f64 {
-    if !(p > 0.0 && p < 1.0 && dof > 0.0) {
-        return f64::NAN;
+    match t_distribution(p, dof) {
+        Some(t) => t.inverse_cdf(p),
+        None => f64::NAN,
     }
-    if p < 0.5 {
-        return -student_t_quantile(1.0 - p, dof);
+}
+
+/// Student t cumulative distribution `P(T ≤ t) = 1 − ½ I_{ν/(ν+t²)}(ν/2, ½)` for `t ≥ 0`
+/// (statrs), symmetric for `t < 0`; NaN for `ν ≤ 0`.
+pub fn student_t_cdf(t: f64, dof: f64) -> f64 {
+    match t_distribution(0.5, dof) {
+        Some(d) => d.cdf(t),
+        None => f64::NAN,
     }
-    if p == 0.5 {
-        return 0.0;
+}
+
+/// The standard Student t distribution with `dof` degrees of freedom, when `0 < p < 1` and
+/// `dof > 0` (statrs asserts on probabilities outside [0, 1]).
+fn t_distribution(p: f64, dof: f64) -> Option<statrs::distribution::StudentsT> {
+    if !(p > 0.0 && p < 1.0 && dof > 0.0 && dof.is_finite()) {
+        return None;
     }
-    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-    let mut grow = 0;
-    while student_t_cdf(hi, dof) < p && grow < 200 {
-        lo = hi;
-        hi *= 2.0;
-        grow += 1;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if student_t_cdf(mid, dof) < p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-13 * hi {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
+    statrs::distribution::StudentsT::new(0.0, 1.0, dof).ok()
 }
 
 #[cfg(test)]
@@ -417,6 +318,12 @@ mod tests {
         // Closed form for one degree of freedom (Cauchy): tan(π (p − ½)).
         let exact = (std::f64::consts::PI * 0.475).tan();
         assert!((student_t_quantile(0.975, 1.0) - exact).abs() < 1e-9 * exact);
+        // Closed form for two degrees of freedom: t = (2p − 1) √(2 / (4p(1 − p))).
+        for p in [0.6_f64, 0.9, 0.975, 0.995] {
+            let exact = (2.0 * p - 1.0) * (2.0 / (4.0 * p * (1.0 - p))).sqrt();
+            let t = student_t_quantile(p, 2.0);
+            assert!((t - exact).abs() < 1e-12 * exact, "t({p}, 2) = {t:e}, exact {exact:e}");
+        }
         assert!((student_t_quantile(0.025, 7.0) + student_t_quantile(0.975, 7.0)).abs() < 1e-12);
         assert!(student_t_quantile(1.0, 3.0).is_nan());
     }
