@@ -4,7 +4,9 @@
 //!
 //! Root attributes `format = "fvpm-checkpoint"` (variable-length UTF-8) and `version = 2`
 //! (i64), then one dataset per [`Particles`] field, `n` rows each, stored with the field's own
-//! type so every `f64` keeps its exact bit pattern:
+//! type so every `f64` keeps its exact bit pattern. The datasets follow the fields' table in
+//! `particles` ([`Particles::columns`], [`Particles::from_columns`]), so a new field is written
+//! and read without a change here (and must be added to this table, which a test checks):
 //!
 //! | dataset | shape | type | field |
 //! |---|---|---|---|
@@ -28,8 +30,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use super::atomic::write_atomic_with;
-use crate::math::{SymTensor3, Vec3};
-use crate::particles::{Particles, PlasticState};
+use crate::particles::{Column, ColumnKind, Particles};
 use hdf5::types::VarLenUnicode;
 use hdf5::{File, Group, H5Type};
 use std::path::Path;
@@ -128,23 +129,7 @@ impl From<CheckpointError> for crate::error::FvpmError {
 pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) -> Result<(), CheckpointError> {
     let shown = path.display().to_string();
     let n = particles.len();
-    let lens = [
-        ("id", particles.id.len()),
-        ("level", particles.level.len()),
-        ("velocity", particles.velocity.len()),
-        ("spacing", particles.spacing.len()),
-        ("support_radius", particles.support_radius.len()),
-        ("volume", particles.volume.len()),
-        ("mass", particles.mass.len()),
-        ("void_volume", particles.void_volume.len()),
-        ("density", particles.density.len()),
-        ("pressure", particles.pressure.len()),
-        ("stress_dev", particles.stress_dev.len()),
-        ("plastic", particles.plastic.len()),
-        ("fixed", particles.fixed.len()),
-        ("damping", particles.damping.len()),
-    ];
-    if let Some((name, len)) = lens.iter().find(|(_, l)| *l != n) {
+    if let Some((name, len)) = particles.field_lengths().into_iter().find(|(_, l)| *l != n) {
         return Err(CheckpointError::Write {
             path: shown,
             reason: format!("particle field {name} has {len} entries, position has {n}"),
@@ -160,28 +145,9 @@ pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) ->
         f.new_attr::<VarLenUnicode>().create("format")?.write_scalar(&fmt)?;
         f.new_attr::<i64>().create("version")?.write_scalar(&CHECKPOINT_VERSION)?;
         let g = f.create_group("particles")?;
-        write_1d(&g, "id", &particles.id)?;
-        write_1d(&g, "level", &particles.level)?;
-        write_2d(&g, "position", &vec3_rows(&particles.position))?;
-        write_2d(&g, "velocity", &vec3_rows(&particles.velocity))?;
-        write_1d(&g, "spacing", &particles.spacing)?;
-        write_1d(&g, "support_radius", &particles.support_radius)?;
-        write_1d(&g, "volume", &particles.volume)?;
-        write_1d(&g, "mass", &particles.mass)?;
-        write_1d(&g, "void_volume", &particles.void_volume)?;
-        write_1d(&g, "density", &particles.density)?;
-        write_1d(&g, "pressure", &particles.pressure)?;
-        let s: Vec<[f64; 6]> = particles.stress_dev.iter().map(|t| t.0).collect();
-        write_2d(&g, "stress_dev", &s)?;
-        let h: Vec<[f64; 5]> = particles
-            .plastic
-            .iter()
-            .map(|p| [p.eqps, p.eqps_rate, p.damage, p.plastic_work, p.peak_von_mises])
-            .collect();
-        write_2d(&g, "plastic", &h)?;
-        let fixed: Vec<u8> = particles.fixed.iter().map(|b| u8::from(*b)).collect();
-        write_1d(&g, "fixed", &fixed)?;
-        write_1d(&g, "damping", &particles.damping)?;
+        for (name, column) in particles.columns() {
+            write_column(&g, name, &column)?;
+        }
         f.new_dataset::<VarLenUnicode>().create("state_json")?.write_scalar(&state)?;
         f.close()
     })
@@ -216,52 +182,43 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
         name: "particles".into(),
         reason: format!("missing group ({e})"),
     })?;
-    let position = r.rows::<3>(&g, "position", None)?;
-    let n = position.len();
-    let ps = Particles {
-        id: r.column(&g, "id", n)?,
-        level: r.column(&g, "level", n)?,
-        position: position.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
-        velocity: r.rows::<3>(&g, "velocity", Some(n))?.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
-        spacing: r.column(&g, "spacing", n)?,
-        support_radius: r.column(&g, "support_radius", n)?,
-        volume: r.column(&g, "volume", n)?,
-        mass: r.column(&g, "mass", n)?,
-        void_volume: r.column(&g, "void_volume", n)?,
-        density: r.column(&g, "density", n)?,
-        pressure: r.column(&g, "pressure", n)?,
-        stress_dev: r.rows::<6>(&g, "stress_dev", Some(n))?.into_iter().map(SymTensor3).collect(),
-        plastic: r
-            .rows::<5>(&g, "plastic", Some(n))?
-            .into_iter()
-            .map(|h| PlasticState {
-                eqps: h[0],
-                eqps_rate: h[1],
-                damage: h[2],
-                plastic_work: h[3],
-                peak_von_mises: h[4],
-            })
-            .collect(),
-        fixed: r.column::<u8>(&g, "fixed", n)?.into_iter().map(|b| b != 0).collect(),
-        damping: r.column(&g, "damping", n)?,
-    };
+    // The number of particles is the number of position rows; every field must have as many.
+    let (n, _) = r.flat_rows(&g, "position", None, 3)?;
+    let ps = Particles::from_columns(
+        |name, kind| match kind {
+            ColumnKind::U64 => r.column::<u64>(&g, name, n).map(Column::U64),
+            ColumnKind::U8 => r.column::<u8>(&g, name, n).map(Column::U8),
+            ColumnKind::F64(1) => r.column::<f64>(&g, name, n).map(|data| Column::F64 { width: 1, data }),
+            ColumnKind::F64(width) => {
+                r.flat_rows(&g, name, Some(n), width).map(|(_, data)| Column::F64 { width, data })
+            }
+        },
+        |name| CheckpointError::Dataset {
+            path: shown.clone(),
+            name: format!("particles/{name}"),
+            reason: "stored with a type other than the field's".into(),
+        },
+    )?;
     let state = f.dataset("state_json").and_then(|d| d.read_scalar::<VarLenUnicode>()).map_err(|e| {
         CheckpointError::Dataset { path: shown.clone(), name: "state_json".into(), reason: e.to_string() }
     })?;
     Ok((ps, state.as_str().to_string()))
 }
 
-fn vec3_rows(v: &[Vec3]) -> Vec<[f64; 3]> {
-    v.iter().map(|x| [x[0], x[1], x[2]]).collect()
-}
-
 fn write_1d<T: H5Type>(g: &Group, name: &str, data: &[T]) -> Result<(), hdf5::Error> {
     g.new_dataset::<T>().shape(data.len()).create(name)?.write_raw(data)
 }
 
-fn write_2d<T: H5Type + Copy, const N: usize>(g: &Group, name: &str, data: &[[T; N]]) -> Result<(), hdf5::Error> {
-    let flat: Vec<T> = data.iter().flatten().copied().collect();
-    g.new_dataset::<T>().shape((data.len(), N)).create(name)?.write_raw(&flat[..])
+/// One field's dataset: `n` rows of its type, or `n × width` doubles.
+fn write_column(g: &Group, name: &str, column: &Column) -> Result<(), hdf5::Error> {
+    match column {
+        Column::U64(v) => write_1d(g, name, v),
+        Column::U8(v) => write_1d(g, name, v),
+        Column::F64 { width: 1, data } => write_1d(g, name, data),
+        Column::F64 { width, data } => {
+            g.new_dataset::<f64>().shape((data.len() / width, *width)).create(name)?.write_raw(&data[..])
+        }
+    }
 }
 
 struct Reader<'a> {
@@ -302,25 +259,26 @@ impl Reader<'_> {
         Ok(v)
     }
 
-    fn rows<const N: usize>(&self, g: &Group, name: &str, n: Option<usize>) -> Result<Vec<[f64; N]>, CheckpointError> {
+    /// A dataset of `rows × width` doubles (`rows` from the file when `n` is `None`): the row
+    /// count and the values, row-major.
+    fn flat_rows(
+        &self,
+        g: &Group,
+        name: &str,
+        n: Option<usize>,
+        width: usize,
+    ) -> Result<(usize, Vec<f64>), CheckpointError> {
         let ds = self.open(g, name)?;
         let shape = ds.shape();
         let rows = n.unwrap_or_else(|| shape.first().copied().unwrap_or(0));
-        if shape != [rows, N] {
-            return Err(self.shape_err(name, shape, vec![rows, N]));
+        if shape != [rows, width] {
+            return Err(self.shape_err(name, shape, vec![rows, width]));
         }
         let flat: Vec<f64> = ds.read_raw().map_err(|e| self.read_err(name, e))?;
-        if flat.len() != rows * N {
-            return Err(self.shape_err(name, vec![flat.len()], vec![rows * N]));
+        if flat.len() != rows * width {
+            return Err(self.shape_err(name, vec![flat.len()], vec![rows * width]));
         }
-        Ok(flat
-            .chunks_exact(N)
-            .map(|c| {
-                let mut a = [0.0; N];
-                a.copy_from_slice(c);
-                a
-            })
-            .collect())
+        Ok((rows, flat))
     }
 }
 
@@ -328,6 +286,8 @@ impl Reader<'_> {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+    use crate::math::{SymTensor3, Vec3};
+    use crate::particles::PlasticState;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -502,5 +462,14 @@ mod tests {
         let (_, s) = read_checkpoint(&path).unwrap();
         assert_eq!(s, "{\"a\":1}");
         let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn the_layout_table_names_every_particle_field() {
+        let docs: String = include_str!("checkpoint.rs").lines().take_while(|l| l.starts_with("//!")).collect();
+        for name in Particles::FIELD_NAMES {
+            let listed = docs.contains(&format!("`{name}`")) || docs.contains(&format!("`particles/{name}`"));
+            assert!(listed, "the checkpoint layout docs do not list the field {name}");
+        }
     }
 }

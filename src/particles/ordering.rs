@@ -48,32 +48,6 @@ pub fn morton_order(x: &[Vec3], id: &[u64], cell: f64) -> Vec<usize> {
     keyed.into_iter().map(|(_, _, i)| i).collect()
 }
 
-impl Particles {
-    /// Reorders every field by `order` (`new[k] = old[order[k]]`); `order` must be a
-    /// permutation of `0..len`.
-    pub fn permute(&mut self, order: &[usize]) {
-        fn p<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            let old = std::mem::take(v);
-            v.extend(order.iter().map(|&i| old[i]));
-        }
-        p(&mut self.id, order);
-        p(&mut self.level, order);
-        p(&mut self.position, order);
-        p(&mut self.velocity, order);
-        p(&mut self.spacing, order);
-        p(&mut self.support_radius, order);
-        p(&mut self.volume, order);
-        p(&mut self.mass, order);
-        p(&mut self.density, order);
-        p(&mut self.pressure, order);
-        p(&mut self.stress_dev, order);
-        p(&mut self.plastic, order);
-        p(&mut self.fixed, order);
-        p(&mut self.damping, order);
-        p(&mut self.void_volume, order);
-    }
-}
-
 /// Applies [`morton_order`] with cells of the finest spacing to `particles` and to the
 /// per-particle `extra` array (the accelerations); returns whether anything moved.
 pub fn sort_along_curve(particles: &mut Particles, extra: &mut Vec<Vec3>) -> bool {
