@@ -155,15 +155,20 @@ impl Geometry {
     /// Exact volumes `V_i = ⅓[h_i S_ii + Σ_j (h_j S_ij + (x_j − x_i)·Γ_ij)]` (m³).
     pub fn volumes_into(&self, x: &[Vec3], h: &[f64], nb: &NeighbourCsr, out: &mut Vec<f64>) {
         out.resize(x.len(), 0.0);
-        out.par_iter_mut().enumerate().for_each(|(i, v)| {
-            let mut acc = h[i] * self.self_scalar[i];
-            for s in nb.range(i) {
-                let j = nb.index[s] as usize;
-                let mi = nb.mirror[s] as usize; // slot (j, i): Γ_ij, S_ij on sphere j
-                acc += h[j] * self.scalar_on[mi] + (x[j] - x[i]).dot(&self.gamma_on[mi]);
-            }
-            *v = acc / 3.0;
-        });
+        out.par_iter_mut().enumerate().for_each(|(i, v)| *v = self.volume_of(x, h, nb, i));
+    }
+
+    /// The exact volume of particle `i` ([`Geometry::volumes_into`]); needs the scalars of
+    /// sphere `i` and of its neighbours' spheres to be current.
+    #[inline]
+    pub fn volume_of(&self, x: &[Vec3], h: &[f64], nb: &NeighbourCsr, i: usize) -> f64 {
+        let mut acc = h[i] * self.self_scalar[i];
+        for s in nb.range(i) {
+            let j = nb.index[s] as usize;
+            let mi = nb.mirror[s] as usize; // slot (j, i): Γ_ij, S_ij on sphere j
+            acc += h[j] * self.scalar_on[mi] + (x[j] - x[i]).dot(&self.gamma_on[mi]);
+        }
+        acc / 3.0
     }
 
     /// Volume of the union of supports from the free surface alone,

@@ -26,6 +26,9 @@ pub(super) struct Amortisation {
     pub(super) list: Vec<u32>,
     pub(super) rate: Vec<f64>,
     pub(super) valid: bool,
+    /// Index maps of a removal (old → new, `u32::MAX` removed; new → old), scratch.
+    pub(super) old_to_new: Vec<u32>,
+    pub(super) new_to_old: Vec<u32>,
     /// Sphere evaluations so far and particle-steps so far (the amortisation ratio).
     pub(super) evaluated: u64,
     pub(super) offered: u64,
@@ -172,4 +175,114 @@ pub(super) fn refresh(
     }
     p.volume.par_iter_mut().zip(am.rate.par_iter()).for_each(|(v, r)| *v += dt * r);
     Refreshed { rebuilt, volumes_pending: false }
+}
+
+/// Geometry after particles were dropped (`keep`, by old index; `p` already compacted), the
+/// amortised way: only the spheres a removal touched are evaluated again. Removing particle k
+/// changes the partition of unity only inside its support, so the integrals change only on the
+/// spheres of its surviving neighbours, R1 (exactly the rows whose neighbour list lost an
+/// entry). Their exact volumes need the scalar integrals of their own neighbours' spheres, so
+/// R2 = R1 and its neighbours are evaluated with the scalars; every other row keeps its
+/// amortised Γ (carried to its new slots) and its volume. The volumes of R1 are set exact; the
+/// caller folds their jumps into the void volumes. Returns `false` (nothing done) when there
+/// is no valid amortised state to carry: the caller then evaluates everything exactly.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn refresh_after_removal(
+    neighbours: &mut NeighbourSearch,
+    geometry: &mut Geometry,
+    am: &mut Amortisation,
+    weights: &[f64],
+    p: &mut Particles,
+    keep: &[bool],
+    tol: f64,
+    neighbour_time: &mut f64,
+) -> bool {
+    let n = p.len();
+    if !(tol > 0.0 && am.valid && am.prev.n() == keep.len() && weights.len() == n) {
+        return false;
+    }
+    // Old index → new index (u32::MAX: removed), and back.
+    am.old_to_new.clear();
+    let mut next = 0u32;
+    am.old_to_new.extend(keep.iter().map(|&k| {
+        if k {
+            next += 1;
+            next - 1
+        } else {
+            u32::MAX
+        }
+    }));
+    am.new_to_old.clear();
+    am.new_to_old.extend((0..keep.len() as u32).filter(|&o| keep[o as usize]));
+    retain_by(&mut geometry.boundary_vector, keep);
+    retain_by(&mut geometry.boundary_area, keep);
+    retain_by(&mut geometry.arcs, keep);
+    retain_by(&mut geometry.self_scalar, keep);
+    std::mem::swap(&mut am.prev_gamma, &mut geometry.gamma_on);
+    std::mem::swap(&mut am.prev_rel, &mut am.rel_ref);
+    let t_nb = std::time::Instant::now();
+    neighbours.invalidate();
+    let _ = neighbours.update(&p.position, &p.support_radius);
+    *neighbour_time += t_nb.elapsed().as_secs_f64();
+    let nb = neighbours.exact();
+    let m = nb.index.len();
+    geometry.gamma_on.resize(m, Vec3::zeros());
+    geometry.scalar_on.resize(m, 0.0);
+    am.rel_ref.resize(m, Vec3::zeros());
+    am.mask.resize(n, false);
+    {
+        // R1: the rows that differ from their old row mapped to the new indices.
+        let g = SyncSlice::new(&mut geometry.gamma_on);
+        let rr = SyncSlice::new(&mut am.rel_ref);
+        let (prev, pg, pr, o2n, n2o) = (&am.prev, &am.prev_gamma, &am.prev_rel, &am.old_to_new, &am.new_to_old);
+        am.mask.par_iter_mut().enumerate().with_min_len(64).for_each(|(j, changed)| {
+            let new = nb.range(j);
+            let old = prev.range(n2o[j] as usize);
+            *changed = new.len() != old.len()
+                || nb.index[new.clone()].iter().zip(&prev.index[old.clone()]).any(|(a, b)| *a != o2n[*b as usize]);
+            if !*changed {
+                // SAFETY: row j owns its slots `new` in both arrays.
+                let (gs, rs) = unsafe { (g.slice_mut(new.start, new.end), rr.slice_mut(new.start, new.end)) };
+                gs.copy_from_slice(&pg[old.clone()]);
+                rs.copy_from_slice(&pr[old]);
+            }
+        });
+    }
+    am.list.clear();
+    am.list.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
+    // R2: R1 and its neighbours (the mask now marks R2; `list` keeps R1).
+    for &j in &am.list {
+        for s in nb.range(j as usize) {
+            am.mask[nb.index[s] as usize] = true;
+        }
+    }
+    let ring: Vec<u32> = (0..n as u32).filter(|&j| am.mask[j as usize]).collect();
+    geometry.compute(&p.position, &p.support_radius, weights, nb, Some(&ring));
+    // The carried rows moved to new slots: their mirror copies must follow.
+    geometry.sync_gamma_in(nb, None);
+    let x = &p.position;
+    for &j in &ring {
+        for s in nb.range(j as usize) {
+            am.rel_ref[s] = x[nb.index[s] as usize] - x[j as usize];
+        }
+    }
+    for &i in &am.list {
+        p.volume[i as usize] = geometry.volume_of(x, &p.support_radius, nb, i as usize);
+    }
+    am.evaluated += ring.len() as u64;
+    am.prev.clone_from(nb);
+    am.prev_generation = neighbours.exact_generation();
+    true
+}
+
+/// Keeps the entries with `keep[i]` of a per-particle array, in order.
+fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = 0;
+    for i in 0..v.len().min(keep.len()) {
+        if keep[i] {
+            v[k] = v[i];
+            k += 1;
+        }
+    }
+    v.truncate(k);
 }

@@ -131,6 +131,23 @@ impl Solver {
         self.refresh(world, None, false).rebuilt
     }
 
+    /// Neighbours and geometry after a removal (`keep` by old index, the particles already
+    /// compacted), re-evaluating only the spheres the removal touched
+    /// ([`geometry_refresh::refresh_after_removal`]); `false` when there is no amortised state to
+    /// carry (exact geometry, or none built yet), and nothing was done.
+    pub(crate) fn refresh_after_removal(&mut self, world: &mut World, keep: &[bool]) -> bool {
+        geometry_refresh::refresh_after_removal(
+            &mut self.neighbours,
+            &mut self.geometry,
+            &mut self.amort,
+            &self.weights,
+            &mut world.particles,
+            keep,
+            self.params.geometry_tolerance,
+            &mut self.times.neighbours,
+        )
+    }
+
     /// Fraction of sphere evaluations actually done (1 without amortisation).
     pub fn geometry_evaluation_ratio(&self) -> f64 {
         if self.amort.offered == 0 {

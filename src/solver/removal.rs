@@ -12,9 +12,12 @@
 //! energy `(Vⱼ − V̂ⱼ)(s:s/4G + p²/2K)` are unchanged by the removal, so the removal creates no
 //! energy (the removed particle's kinetic and elastic energy go to [`super::EnergyBook::removed`]).
 //! The neighbour's faces βⱼₖ and its free-surface vector are those of the new geometry, so the
-//! hole is a traction-free surface from the next step on. The same fold absorbs the drift of
-//! the amortised volumes of every other particle when the exact geometry is re-evaluated
-//! ([`fold_volume_jumps`]): geometry drift is neither erosion nor a pressure jump.
+//! hole is a traction-free surface from the next step on. Only the geometry the removal
+//! changed is evaluated again: the spheres of the removed particles' neighbours (whose
+//! partition of unity changed) and, for their exact volumes, of those neighbours' neighbours;
+//! the rest of the target keeps its amortised Γ and volumes. The same fold absorbs the drift
+//! of the amortised volumes when the whole exact geometry is re-evaluated (impact boundaries,
+//! [`fold_volume_jumps`]): geometry drift is neither erosion nor a pressure jump.
 //!
 //! **Diagnostic.** The earlier book, `ρ` times the domain volume the removal uncovered
 //! (`Σ ρᵢVᵢ` of the removed particles minus `Σ ρⱼ(Vⱼ' − Vⱼ)` over their surviving neighbours),
@@ -94,8 +97,10 @@ pub fn fold_volume_jumps(p: &mut Particles, old_volume: &[f64]) {
     }
 }
 
-/// Drops the particles with `!keep`, recomputes the exact geometry and folds the volume jumps
-/// of the survivors into their void volumes (module docs).
+/// Drops the particles with `!keep`, re-evaluates the geometry the removal changed (the
+/// spheres of the removed particles' neighbours and of theirs, [`Solver::refresh_after_removal`];
+/// everything exactly when the geometry is not amortised) and folds the volume jumps of the
+/// survivors into their void volumes (module docs).
 #[allow(clippy::needless_range_loop)] // several SoA arrays are indexed together
 fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool) {
     let g = solver.material.shear_modulus();
@@ -144,9 +149,11 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
         keep[k_new - 1]
     });
     solver.weights.truncate(world.particles.len());
-    solver.neighbours.invalidate();
     solver.retain_ale_reference(keep);
-    solver.refresh_geometry(world);
+    if !solver.refresh_after_removal(world, keep) {
+        solver.neighbours.invalidate();
+        solver.refresh_geometry(world);
+    }
     let p = &mut world.particles;
     let mut handed = 0.0;
     for i in 0..p.len() {
