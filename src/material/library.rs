@@ -8,15 +8,14 @@
 //!
 //! Loading is three steps: (1) TOML syntax (errors located as `line L, column C`);
 //! (2) overrides merged into the parsed table, then every key, type and required key is
-//! checked against the schema below, so errors carry the dotted key
-//! (`johnson-cook.damage.d3`); (3) serde (`deny_unknown_fields`) builds the typed file and
-//! the range checks run. Every error is an [`InputError`] (exit code 2); nothing panics.
+//! checked against the schema (the file's own keys here, each model's table in the model's
+//! file, [`super::table::ModelTable`]), so errors carry the dotted key
+//! (`johnson-cook.damage.d3`); (3) serde builds the typed values and the range checks run,
+//! for every model table the file has, and the selected model is built from its table. Every error is an [`InputError`] (exit code 2); nothing panics.
 
 use super::elastic::Elastic;
-use super::{
-    CowperSymonds, Damage, JohnsonCook, JohnsonCookDamage, LinearHardening, Material, ModelName, ReturnMapTolerance,
-    StrainRateMeasure, Strength, TriaxialityConvention,
-};
+use super::table::{positive, Kind, Spec};
+use super::{Material, ModelName, ReturnMapTolerance};
 use crate::error::InputError;
 use serde::Deserialize;
 use std::path::Path;
@@ -63,10 +62,10 @@ pub fn load_material_str(
     })?;
     merge_overrides(&mut table, overrides, "").map_err(|(k, r)| err(&k, r))?;
     check_schema(&table, "").map_err(|(k, r)| err(&k, r))?;
-    let file: MaterialFile = toml::Value::Table(table)
+    let file: MaterialFile = toml::Value::Table(table.clone())
         .try_into()
         .map_err(|e: toml::de::Error| err("(material)", e.message().trim().to_string()))?;
-    build(&file, model).map_err(|(k, r)| err(&k, r))
+    build(&table, &file, model).map_err(|(k, r)| err(&k, r))
 }
 
 /// `line L, column C` (1-based; column counted in characters) of byte offset `at`.
@@ -80,60 +79,45 @@ fn line_column(text: &str, at: usize) -> String {
 
 // ---------------------------------------------------------------- schema
 
-#[derive(Clone, Copy, Debug)]
-enum Kind {
-    Number,
-    Text,
-    Choice(&'static [&'static str]),
-    Table,
+/// The file's own keys; each model's table (named by [`ModelName::as_str`]) follows them, its
+/// schema in the model's file ([`ModelName::table`]).
+const TOP: Spec = &[
+    ("name", Kind::Text, true),
+    ("density", Kind::Number, true),
+    ("youngs_modulus", Kind::Number, true),
+    ("poisson_ratio", Kind::Number, true),
+];
+
+/// The kind of `key` in the table at `path` (`""`: the file), `None` for a key the schema
+/// does not have; `Err` for a path that is not a table of the schema.
+fn kind_of(path: &str, key: &str) -> Result<Option<Kind>, ()> {
+    if path.is_empty() {
+        let top = TOP.iter().find(|(k, _, _)| *k == key).map(|(_, kind, _)| *kind);
+        return Ok(top.or_else(|| ModelName::parse(key).map(|_| Kind::Table)));
+    }
+    let spec = model_spec(path).ok_or(())?;
+    Ok(spec.iter().find(|(k, _, _)| *k == key).map(|(_, kind, _)| *kind))
 }
 
-/// (key, kind, required)
-type Spec = &'static [(&'static str, Kind, bool)];
+/// The spec of a model's table or sub-table at `path` (`"johnson-cook"`, `"johnson-cook.damage"`).
+fn model_spec(path: &str) -> Option<Spec> {
+    let (model, sub) = path.split_once('.').unwrap_or((path, ""));
+    ModelName::parse(model)?.table().spec(sub)
+}
 
-const RATE_CHOICES: &[&str] = &["plastic", "total"];
-const TRIAXIALITY_CHOICES: &[&str] = &["pressure-over-von-mises", "mean-stress-over-von-mises"];
+/// The keys of the table at `path`, in schema order (for "expected one of").
+fn key_names(path: &str) -> Vec<&'static str> {
+    if path.is_empty() {
+        TOP.iter().map(|(k, _, _)| *k).chain(ModelName::ALL.iter().map(|m| m.as_str())).collect()
+    } else {
+        model_spec(path).map_or_else(Vec::new, |spec| spec.iter().map(|(k, _, _)| *k).collect())
+    }
+}
 
-fn schema(path: &str) -> Option<Spec> {
-    use Kind::*;
-    Some(match path {
-        "" => &[
-            ("name", Text, true),
-            ("density", Number, true),
-            ("youngs_modulus", Number, true),
-            ("poisson_ratio", Number, true),
-            ("linear-hardening", Table, false),
-            ("cowper-symonds", Table, false),
-            ("johnson-cook", Table, false),
-        ],
-        "linear-hardening" => &[("a", Number, true), ("b", Number, true), ("failure_strain", Number, true)],
-        "cowper-symonds" => &[
-            ("a", Number, true),
-            ("b", Number, true),
-            ("n", Number, true),
-            ("p", Number, true),
-            ("r", Number, true),
-            ("failure_strain", Number, true),
-            ("rate", Choice(RATE_CHOICES), false),
-        ],
-        "johnson-cook" => &[
-            ("a", Number, true),
-            ("b", Number, true),
-            ("n", Number, true),
-            ("c", Number, true),
-            ("reference_rate", Number, true),
-            ("damage", Table, false),
-        ],
-        "johnson-cook.damage" => &[
-            ("d1", Number, true),
-            ("d2", Number, true),
-            ("d3", Number, true),
-            ("d4", Number, true),
-            ("triaxiality", Choice(TRIAXIALITY_CHOICES), false),
-            ("min_failure_strain", Number, false),
-        ],
-        _ => return None,
-    })
+/// The required keys of the table at `path`.
+fn required(path: &str) -> Vec<&'static str> {
+    let spec = if path.is_empty() { Some(TOP) } else { model_spec(path) };
+    spec.map_or_else(Vec::new, |spec| spec.iter().filter(|(_, _, r)| *r).map(|(k, _, _)| *k).collect())
 }
 
 fn join(path: &str, key: &str) -> String {
@@ -145,11 +129,8 @@ fn join(path: &str, key: &str) -> String {
 }
 
 fn lookup(path: &str, key: &str) -> Result<Kind, (String, String)> {
-    let spec = schema(path).ok_or_else(|| (path.to_string(), "not a table of the material schema".to_string()))?;
-    spec.iter().find(|(k, _, _)| *k == key).map(|(_, kind, _)| *kind).ok_or_else(|| {
-        let names: Vec<&str> = spec.iter().map(|(k, _, _)| *k).collect();
-        (join(path, key), format!("unknown key (expected one of: {})", names.join(", ")))
-    })
+    let kind = kind_of(path, key).map_err(|()| (path.to_string(), "not a table of the material schema".to_string()))?;
+    kind.ok_or_else(|| (join(path, key), format!("unknown key (expected one of: {})", key_names(path).join(", "))))
 }
 
 fn type_name(v: &toml::Value) -> &'static str {
@@ -206,11 +187,9 @@ fn check_schema(table: &toml::Table, path: &str) -> Result<(), (String, String)>
             }
         }
     }
-    if let Some(spec) = schema(path) {
-        for (key, _, required) in spec {
-            if *required && !table.contains_key(*key) {
-                return Err((join(path, key), "missing".to_string()));
-            }
+    for key in required(path) {
+        if !table.contains_key(key) {
+            return Err((join(path, key), "missing".to_string()));
         }
     }
     Ok(())
@@ -218,91 +197,16 @@ fn check_schema(table: &toml::Table, path: &str) -> Result<(), (String, String)>
 
 // ---------------------------------------------------------------- typed file
 
+/// The file's own values (the model tables are read by their models, [`build`]).
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct MaterialFile {
     name: String,
     density: f64,
     youngs_modulus: f64,
     poisson_ratio: f64,
-    #[serde(rename = "linear-hardening")]
-    linear_hardening: Option<LinearHardeningTable>,
-    #[serde(rename = "cowper-symonds")]
-    cowper_symonds: Option<CowperSymondsTable>,
-    #[serde(rename = "johnson-cook")]
-    johnson_cook: Option<JohnsonCookTable>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct LinearHardeningTable {
-    a: f64,
-    b: f64,
-    failure_strain: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CowperSymondsTable {
-    a: f64,
-    b: f64,
-    n: f64,
-    p: f64,
-    r: f64,
-    failure_strain: f64,
-    #[serde(default)]
-    rate: StrainRateMeasure,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct JohnsonCookTable {
-    a: f64,
-    b: f64,
-    n: f64,
-    c: f64,
-    reference_rate: f64,
-    damage: Option<JohnsonCookDamageTable>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct JohnsonCookDamageTable {
-    d1: f64,
-    d2: f64,
-    d3: f64,
-    d4: f64,
-    #[serde(default)]
-    triaxiality: TriaxialityConvention,
-    #[serde(default = "default_min_failure_strain")]
-    min_failure_strain: f64,
-}
-
-fn default_min_failure_strain() -> f64 {
-    crate::material::damage::MIN_FAILURE_STRAIN
-}
-
-// ---------------------------------------------------------------- validation
-
-type Check = Result<(), (String, String)>;
-
-fn positive(key: &str, v: f64) -> Check {
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be > 0, got {v}")))
-    }
-}
-
-fn non_negative(key: &str, v: f64) -> Check {
-    if v >= 0.0 {
-        Ok(())
-    } else {
-        Err((key.to_string(), format!("must be ≥ 0, got {v}")))
-    }
-}
-
-fn validate(f: &MaterialFile) -> Check {
+fn validate(f: &MaterialFile) -> Result<(), (String, String)> {
     if f.name.trim().is_empty() {
         return Err(("name".into(), "must not be empty".into()));
     }
@@ -311,100 +215,33 @@ fn validate(f: &MaterialFile) -> Check {
     if !(f.poisson_ratio > -1.0 && f.poisson_ratio < 0.5) {
         return Err(("poisson_ratio".into(), format!("must be in (-1, 0.5), got {}", f.poisson_ratio)));
     }
-    if let Some(t) = &f.linear_hardening {
-        positive("linear-hardening.a", t.a)?;
-        non_negative("linear-hardening.b", t.b)?;
-        positive("linear-hardening.failure_strain", t.failure_strain)?;
-    }
-    if let Some(t) = &f.cowper_symonds {
-        positive("cowper-symonds.a", t.a)?;
-        non_negative("cowper-symonds.b", t.b)?;
-        positive("cowper-symonds.n", t.n)?;
-        positive("cowper-symonds.p", t.p)?;
-        positive("cowper-symonds.r", t.r)?;
-        positive("cowper-symonds.failure_strain", t.failure_strain)?;
-    }
-    if let Some(t) = &f.johnson_cook {
-        positive("johnson-cook.a", t.a)?;
-        non_negative("johnson-cook.b", t.b)?;
-        positive("johnson-cook.n", t.n)?;
-        // C < 0 would make σ_y fall with rate, breaking the monotone return map.
-        non_negative("johnson-cook.c", t.c)?;
-        positive("johnson-cook.reference_rate", t.reference_rate)?;
-        if let Some(d) = &t.damage {
-            if !(d.min_failure_strain >= crate::material::damage::MIN_FAILURE_STRAIN && d.min_failure_strain < 1.0) {
-                return Err((
-                    "johnson-cook.damage.min_failure_strain".into(),
-                    format!("must be in [1e-6, 1), got {}", d.min_failure_strain),
-                ));
-            }
-        }
-    }
     Ok(())
 }
 
-fn tables_present(f: &MaterialFile) -> String {
-    let mut v = Vec::new();
-    if f.linear_hardening.is_some() {
-        v.push("[linear-hardening]");
-    }
-    if f.cowper_symonds.is_some() {
-        v.push("[cowper-symonds]");
-    }
-    if f.johnson_cook.is_some() {
-        v.push("[johnson-cook]");
-    }
-    if v.is_empty() {
-        "none".to_string()
-    } else {
-        v.join(", ")
-    }
+/// A model's error with its key made absolute (`"damage.d3"` → `"johnson-cook.damage.d3"`).
+fn in_model(model: ModelName, (key, reason): (String, String)) -> (String, String) {
+    (join(model.as_str(), &key).trim_end_matches('.').to_string(), reason)
 }
 
-fn build(f: &MaterialFile, model: ModelName) -> Result<Material, (String, String)> {
+/// Checks the file's values and every model table it has (in the study's order), then builds
+/// the material of `model` from its table.
+fn build(table: &toml::Table, f: &MaterialFile, model: ModelName) -> Result<Material, (String, String)> {
     validate(f)?;
-    let missing = || {
+    for m in ModelName::ALL {
+        if let Some(t) = table.get(m.as_str()) {
+            (m.table().check)(t).map_err(|e| in_model(m, e))?;
+        }
+    }
+    let present: Vec<String> =
+        ModelName::ALL.iter().filter(|m| table.contains_key(m.as_str())).map(|m| format!("[{m}]")).collect();
+    let own = table.get(model.as_str()).ok_or_else(|| {
+        let present = if present.is_empty() { "none".to_string() } else { present.join(", ") };
         (
             model.as_str().to_string(),
-            format!("no [{model}] table in this material file (model tables present: {})", tables_present(f)),
+            format!("no [{model}] table in this material file (model tables present: {present})"),
         )
-    };
-    let (strength, damage) = match model {
-        ModelName::LinearHardening => {
-            let t = f.linear_hardening.as_ref().ok_or_else(missing)?;
-            (
-                Strength::LinearHardening(LinearHardening { a: t.a, b: t.b }),
-                Damage::MaxPlasticStrain { failure_strain: t.failure_strain },
-            )
-        }
-        ModelName::CowperSymonds => {
-            let t = f.cowper_symonds.as_ref().ok_or_else(missing)?;
-            (
-                Strength::CowperSymonds(CowperSymonds { a: t.a, b: t.b, n: t.n, p: t.p, r: t.r, rate: t.rate }),
-                Damage::MaxPlasticStrain { failure_strain: t.failure_strain },
-            )
-        }
-        ModelName::JohnsonCook => {
-            let t = f.johnson_cook.as_ref().ok_or_else(missing)?;
-            let d = t.damage.as_ref().ok_or_else(|| {
-                (
-                    "johnson-cook.damage".to_string(),
-                    "missing table (the J-C model needs its failure strain)".to_string(),
-                )
-            })?;
-            (
-                Strength::JohnsonCook(JohnsonCook { a: t.a, b: t.b, n: t.n, c: t.c, reference_rate: t.reference_rate }),
-                Damage::JohnsonCook(JohnsonCookDamage {
-                    d1: d.d1,
-                    d2: d.d2,
-                    d3: d.triaxiality.d3_in_study_convention(d.d3),
-                    d4: d.d4,
-                    reference_rate: t.reference_rate,
-                    min_failure_strain: d.min_failure_strain,
-                }),
-            )
-        }
-    };
+    })?;
+    let (strength, damage) = (model.table().build)(own).map_err(|e| in_model(model, e))?;
     Ok(Material {
         name: f.name.clone(),
         density0: f.density,
@@ -418,7 +255,7 @@ fn build(f: &MaterialFile, model: ModelName) -> Result<Material, (String, String
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::{DamageModel, FlowStress};
+    use crate::material::{Damage, DamageModel, FlowStress};
 
     fn ti(model: ModelName, overrides: &toml::Table) -> Result<Material, InputError> {
         load_material_str(TI_6AL_4V, "materials/ti-6al-4v.toml", model, overrides)
@@ -442,13 +279,12 @@ mod tests {
 
     #[test]
     fn the_material_schema_has_one_table_per_model_name() {
-        let top = schema("").expect("top-level schema");
-        let tables: Vec<&str> = top.iter().filter(|(_, k, _)| matches!(k, Kind::Table)).map(|(n, _, _)| *n).collect();
-        assert_eq!(tables, ModelName::ALL.map(|m| m.as_str()), "model tables of the schema vs ModelName::ALL");
         for m in ModelName::ALL {
-            assert!(schema(m.as_str()).is_some(), "{m}: no schema for its table");
+            assert!(matches!(kind_of("", m.as_str()), Ok(Some(Kind::Table))), "{m}: not a table of the file");
+            assert!(model_spec(m.as_str()).is_some(), "{m}: no schema for its table");
             assert_eq!(ModelName::parse(m.as_str()), Some(m));
         }
+        assert!(key_names("").ends_with(&ModelName::ALL.map(|m| m.as_str())));
         assert_eq!(ModelName::parse("johnson_cook"), None);
     }
 

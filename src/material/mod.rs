@@ -19,6 +19,7 @@ pub mod eos;
 pub mod library;
 pub mod return_map;
 pub mod strength;
+pub mod table;
 
 pub use damage::{Damage, DamageModel, JohnsonCookDamage, TriaxialityConvention};
 pub use elastic::Elastic;
@@ -132,6 +133,16 @@ impl ModelName {
     /// The model called `name` (kebab-case), if any.
     pub fn parse(name: &str) -> Option<ModelName> {
         ModelName::ALL.into_iter().find(|m| m.as_str() == name)
+    }
+
+    /// The model's table in a material file: schema, checks and builder, defined in the
+    /// model's own file.
+    pub(crate) fn table(self) -> &'static table::ModelTable {
+        match self {
+            ModelName::LinearHardening => &strength::linear_hardening::TABLE,
+            ModelName::CowperSymonds => &strength::cowper_symonds::TABLE,
+            ModelName::JohnsonCook => &strength::johnson_cook::TABLE,
+        }
     }
 }
 

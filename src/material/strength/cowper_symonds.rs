@@ -13,7 +13,9 @@
 //!   grows with the imposed rate, elastic steps included. With p = 9 the factor is 1.6 at 1 1/s
 //!   and 4 at 3×10⁶ 1/s, so the choice matters.
 
-use super::{power_law_hardening, power_law_hardening_slope, FlowStress};
+use super::{power_law_hardening, power_law_hardening_slope, FlowStress, Strength};
+use crate::material::table::{non_negative, positive, typed, Kind, ModelTable, TableError};
+use crate::material::Damage;
 
 /// Which equivalent strain rate drives the rate factor.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
@@ -119,6 +121,56 @@ impl FlowStress for CowperSymonds {
                 * cowper_symonds_rate_factor_derivative(rate, self.r, self.p)
                 / dt
     }
+}
+
+/// The `[cowper-symonds]` table of a material file: `a`, `b` (Pa), `n`, `p` (–), `r` (1/s), the
+/// damage model's `failure_strain` (–) and the optional `rate` measure (`"plastic"`, the
+/// default, or `"total"`).
+pub(crate) const TABLE: ModelTable = ModelTable {
+    schema: &[(
+        "",
+        &[
+            ("a", Kind::Number, true),
+            ("b", Kind::Number, true),
+            ("n", Kind::Number, true),
+            ("p", Kind::Number, true),
+            ("r", Kind::Number, true),
+            ("failure_strain", Kind::Number, true),
+            ("rate", Kind::Choice(&["plastic", "total"]), false),
+        ],
+    )],
+    check: |t| checked(t).map(|_| ()),
+    build: |t| {
+        let t = checked(t)?;
+        Ok((
+            Strength::CowperSymonds(CowperSymonds { a: t.a, b: t.b, n: t.n, p: t.p, r: t.r, rate: t.rate }),
+            Damage::MaxPlasticStrain { failure_strain: t.failure_strain },
+        ))
+    },
+};
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Table {
+    a: f64,
+    b: f64,
+    n: f64,
+    p: f64,
+    r: f64,
+    failure_strain: f64,
+    #[serde(default)]
+    rate: StrainRateMeasure,
+}
+
+fn checked(t: &toml::Value) -> Result<Table, TableError> {
+    let t: Table = typed(t)?;
+    positive("a", t.a)?;
+    non_negative("b", t.b)?;
+    positive("n", t.n)?;
+    positive("p", t.p)?;
+    positive("r", t.r)?;
+    positive("failure_strain", t.failure_strain)?;
+    Ok(t)
 }
 
 #[cfg(test)]

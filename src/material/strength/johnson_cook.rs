@@ -6,7 +6,10 @@
 //! ε̄̇ᵖ = Δε̄ᵖ/Δt (`method.md` §4.3). The clamp of the ratio at 1 is that of LAMMPS
 //! `smd_material_models.cpp` (`epdot_ratio`), see `architecture.md` B3.2.
 
-use super::{power_law_hardening, power_law_hardening_slope, FlowStress};
+use super::{power_law_hardening, power_law_hardening_slope, FlowStress, Strength};
+use crate::material::damage::{JohnsonCookDamage, TriaxialityConvention, MIN_FAILURE_STRAIN};
+use crate::material::table::{non_negative, positive, typed, Kind, ModelTable, TableError};
+use crate::material::Damage;
 
 /// Johnson-Cook strength parameters (isothermal).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,6 +62,101 @@ impl FlowStress for JohnsonCook {
         };
         hard + rate_term
     }
+}
+
+/// The `[johnson-cook]` table of a material file: `a`, `b` (Pa), `n`, `c` (–),
+/// `reference_rate` (1/s), and its `[johnson-cook.damage]` table (needed when the model is
+/// selected): `d1`…`d4` (–), the optional `triaxiality` convention of D3 and
+/// `min_failure_strain` (–, default [`MIN_FAILURE_STRAIN`]).
+pub(crate) const TABLE: ModelTable = ModelTable {
+    schema: &[
+        (
+            "",
+            &[
+                ("a", Kind::Number, true),
+                ("b", Kind::Number, true),
+                ("n", Kind::Number, true),
+                ("c", Kind::Number, true),
+                ("reference_rate", Kind::Number, true),
+                ("damage", Kind::Table, false),
+            ],
+        ),
+        (
+            "damage",
+            &[
+                ("d1", Kind::Number, true),
+                ("d2", Kind::Number, true),
+                ("d3", Kind::Number, true),
+                ("d4", Kind::Number, true),
+                ("triaxiality", Kind::Choice(&["pressure-over-von-mises", "mean-stress-over-von-mises"]), false),
+                ("min_failure_strain", Kind::Number, false),
+            ],
+        ),
+    ],
+    check: |t| checked(t).map(|_| ()),
+    build: |t| {
+        let t = checked(t)?;
+        let d = t.damage.as_ref().ok_or_else(|| {
+            ("damage".to_string(), "missing table (the J-C model needs its failure strain)".to_string())
+        })?;
+        Ok((
+            Strength::JohnsonCook(JohnsonCook { a: t.a, b: t.b, n: t.n, c: t.c, reference_rate: t.reference_rate }),
+            Damage::JohnsonCook(JohnsonCookDamage {
+                d1: d.d1,
+                d2: d.d2,
+                d3: d.triaxiality.d3_in_study_convention(d.d3),
+                d4: d.d4,
+                reference_rate: t.reference_rate,
+                min_failure_strain: d.min_failure_strain,
+            }),
+        ))
+    },
+};
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Table {
+    a: f64,
+    b: f64,
+    n: f64,
+    c: f64,
+    reference_rate: f64,
+    damage: Option<DamageTable>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DamageTable {
+    d1: f64,
+    d2: f64,
+    d3: f64,
+    d4: f64,
+    #[serde(default)]
+    triaxiality: TriaxialityConvention,
+    #[serde(default = "default_min_failure_strain")]
+    min_failure_strain: f64,
+}
+
+fn default_min_failure_strain() -> f64 {
+    MIN_FAILURE_STRAIN
+}
+
+fn checked(t: &toml::Value) -> Result<Table, TableError> {
+    let t: Table = typed(t)?;
+    positive("a", t.a)?;
+    non_negative("b", t.b)?;
+    positive("n", t.n)?;
+    non_negative("c", t.c)?;
+    positive("reference_rate", t.reference_rate)?;
+    if let Some(d) = &t.damage {
+        if !(d.min_failure_strain >= MIN_FAILURE_STRAIN && d.min_failure_strain < 1.0) {
+            return Err((
+                "damage.min_failure_strain".into(),
+                format!("must be in [1e-6, 1), got {}", d.min_failure_strain),
+            ));
+        }
+    }
+    Ok(t)
 }
 
 #[cfg(test)]

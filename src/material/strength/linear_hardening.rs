@@ -4,7 +4,9 @@
 //! B 1092 MPa). `g(Δ)` of the return map is then exactly linear, so Newton from Δ = 0
 //! converges in one iteration.
 
-use super::FlowStress;
+use super::{FlowStress, Strength};
+use crate::material::table::{non_negative, positive, typed, Kind::Number, ModelTable, TableError};
+use crate::material::Damage;
 
 /// Linear-hardening flow stress parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,6 +29,36 @@ impl FlowStress for LinearHardening {
     fn flow_stress_slope(&self, _eqps: f64, _d_eqps: f64, _dt: f64) -> f64 {
         self.b
     }
+}
+
+/// The `[linear-hardening]` table of a material file: `a`, `b` (Pa) and the damage model's
+/// `failure_strain` (the largest equivalent plastic strain, –).
+pub(crate) const TABLE: ModelTable = ModelTable {
+    schema: &[("", &[("a", Number, true), ("b", Number, true), ("failure_strain", Number, true)])],
+    check: |t| checked(t).map(|_| ()),
+    build: |t| {
+        let t = checked(t)?;
+        Ok((
+            Strength::LinearHardening(LinearHardening { a: t.a, b: t.b }),
+            Damage::MaxPlasticStrain { failure_strain: t.failure_strain },
+        ))
+    },
+};
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Table {
+    a: f64,
+    b: f64,
+    failure_strain: f64,
+}
+
+fn checked(t: &toml::Value) -> Result<Table, TableError> {
+    let t: Table = typed(t)?;
+    positive("a", t.a)?;
+    non_negative("b", t.b)?;
+    positive("failure_strain", t.failure_strain)?;
+    Ok(t)
 }
 
 #[cfg(test)]
