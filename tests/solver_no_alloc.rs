@@ -62,10 +62,7 @@ fn allocations_during_impact(tolerance: f64, warm: usize, steps: usize) -> (u64,
     let mat = ti64(ModelName::JohnsonCook, "");
     let dx = 5.0e-6;
     let (nx, nz) = (12, 6);
-    let mut p = block(nx, nx, nz, dx);
-    for i in 0..p.len() {
-        p.fixed[i] = p.position[i].z < 0.5 * dx;
-    }
+    let p = block_on_fixed_base(nx, nx, nz, dx);
     // A thin skin (0.05 Δx) so that the counted window contains neighbour rebuilds.
     // CFL 0.3 so that the 120 steps stay inside the contact (at the default 0.45 it ends sooner).
     let params = SolverParams { geometry_tolerance: tolerance, skin_fraction: 0.05, cfl: 0.3, ..Default::default() };

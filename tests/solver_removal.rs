@@ -11,10 +11,7 @@ fn particle_forced_to_damage_one_is_removed_without_mass_loss_nan_or_stress_shoc
     let k = mat.bulk_modulus();
     let c = contact_for(&mat, 1.0, 0.0);
     let dx = 5.0e-6;
-    let mut p = block(8, 8, 6, dx);
-    for i in 0..p.len() {
-        p.fixed[i] = p.position[i].z < 0.5 * dx;
-    }
+    let p = block_on_fixed_base(8, 8, 6, dx);
     let params = SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() };
     let (mut w, mut s) = setup(p, mat, params, c);
     let m0 = w.initial_mass;
@@ -63,10 +60,7 @@ fn a_removal_re_evaluates_only_the_touched_spheres_and_matches_the_full_exact_ge
     let mat = ti64(ModelName::JohnsonCook, "");
     let c = contact_for(&mat, 1.0, 0.0);
     let dx = 5.0e-6;
-    let mut p = block(10, 10, 6, dx);
-    for i in 0..p.len() {
-        p.fixed[i] = p.position[i].z < 0.5 * dx;
-    }
+    let p = block_on_fixed_base(10, 10, 6, dx);
     let amortised = SolverParams { gravity: Vec3::zeros(), ..SolverParams::default() };
     assert!(amortised.geometry_tolerance > 0.0);
     let exact = SolverParams { gravity: Vec3::zeros(), ..SolverParams::exact_geometry() };

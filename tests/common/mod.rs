@@ -30,6 +30,15 @@ pub fn block(nx: usize, ny: usize, nz: usize, dx: f64) -> Particles {
     p
 }
 
+/// [`block`] standing on a fixed bottom layer (`z = 0`).
+pub fn block_on_fixed_base(nx: usize, ny: usize, nz: usize, dx: f64) -> Particles {
+    let mut p = block(nx, ny, nz, dx);
+    for i in 0..p.len() {
+        p.fixed[i] = p.position[i].z < 0.5 * dx;
+    }
+    p
+}
+
 /// Contact parameters for a rigid sphere on the material.
 pub fn contact_for(mat: &Material, penalty: f64, mu: f64) -> ContactParams {
     ContactParams {
