@@ -137,7 +137,7 @@ impl ModelName {
 
     /// The model's table in a material file: schema, checks and builder, defined in the
     /// model's own file.
-    pub(crate) fn table(self) -> &'static table::ModelTable {
+    pub fn table(self) -> &'static table::ModelTable {
         match self {
             ModelName::LinearHardening => &strength::linear_hardening::TABLE,
             ModelName::CowperSymonds => &strength::cowper_symonds::TABLE,
