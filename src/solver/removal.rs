@@ -37,8 +37,8 @@ use crate::particles::Particles;
 use std::collections::VecDeque;
 
 /// Removes failed particles and detached fragments; returns how many were removed. It takes
-/// the solver whole because a removal rebuilds its state: neighbour lists, exact geometry,
-/// weights and the ALE reference of the surviving particles.
+/// the solver whole because a removal updates its state: neighbour lists, the geometry of the
+/// spheres it touched, weights and the ALE reference of the surviving particles.
 pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, StepError> {
     let failed = world.particles.plastic.iter().any(|s| s.damage >= 1.0);
     if !failed {
