@@ -29,6 +29,8 @@ pub(super) struct Amortisation {
     /// Index maps of a removal (old → new, `u32::MAX` removed; new → old), scratch.
     pub(super) old_to_new: Vec<u32>,
     pub(super) new_to_old: Vec<u32>,
+    /// The spheres a removal re-evaluates (R2), scratch.
+    pub(super) ring: Vec<u32>,
     /// Sphere evaluations so far and particle-steps so far (the amortisation ratio).
     pub(super) evaluated: u64,
     pub(super) offered: u64,
@@ -256,12 +258,13 @@ pub(super) fn refresh_after_removal(
             am.mask[nb.index[s] as usize] = true;
         }
     }
-    let ring: Vec<u32> = (0..n as u32).filter(|&j| am.mask[j as usize]).collect();
-    geometry.compute(&p.position, &p.support_radius, weights, nb, Some(&ring));
+    am.ring.clear();
+    am.ring.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
+    geometry.compute(&p.position, &p.support_radius, weights, nb, Some(&am.ring));
     // The carried rows moved to new slots: their mirror copies must follow.
     geometry.sync_gamma_in(nb, None);
     let x = &p.position;
-    for &j in &ring {
+    for &j in &am.ring {
         for s in nb.range(j as usize) {
             am.rel_ref[s] = x[nb.index[s] as usize] - x[j as usize];
         }
@@ -269,7 +272,7 @@ pub(super) fn refresh_after_removal(
     for &i in &am.list {
         p.volume[i as usize] = geometry.volume_of(x, &p.support_radius, nb, i as usize);
     }
-    am.evaluated += ring.len() as u64;
+    am.evaluated += am.ring.len() as u64;
     am.prev.clone_from(nb);
     am.prev_generation = neighbours.exact_generation();
     true
