@@ -174,8 +174,9 @@ macro_rules! doubles_field {
 }
 doubles_field!(f64 => 1, Vec3 => 3, SymTensor3 => 6, PlasticState => 5);
 
-/// Keeps the entries with `keep[i]`, in order.
-fn retain_field<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+/// Keeps the entries with `keep[i]` of a per-particle array, in order (the compaction of every
+/// [`Particles`] field, and of the solver's per-particle arrays on removal).
+pub fn retain_field<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     let mut k = 0;
     for i in 0..v.len() {
         if keep[i] {

@@ -8,7 +8,7 @@ use crate::geometry::Geometry;
 use crate::math::Vec3;
 use crate::neighbours::NeighbourSearch;
 use crate::par::SyncSlice;
-use crate::particles::Particles;
+use crate::particles::{retain_field, Particles};
 use rayon::prelude::*;
 
 /// State of the geometry amortisation (see [`super::SolverParams::geometry_tolerance`]).
@@ -216,10 +216,10 @@ pub(super) fn refresh_after_removal(
     }));
     am.new_to_old.clear();
     am.new_to_old.extend((0..keep.len() as u32).filter(|&o| keep[o as usize]));
-    retain_by(&mut geometry.boundary_vector, keep);
-    retain_by(&mut geometry.boundary_area, keep);
-    retain_by(&mut geometry.arcs, keep);
-    retain_by(&mut geometry.self_scalar, keep);
+    retain_field(&mut geometry.boundary_vector, keep);
+    retain_field(&mut geometry.boundary_area, keep);
+    retain_field(&mut geometry.arcs, keep);
+    retain_field(&mut geometry.self_scalar, keep);
     std::mem::swap(&mut am.prev_gamma, &mut geometry.gamma_on);
     std::mem::swap(&mut am.prev_rel, &mut am.rel_ref);
     let t_nb = std::time::Instant::now();
@@ -276,16 +276,4 @@ pub(super) fn refresh_after_removal(
     am.prev.clone_from(nb);
     am.prev_generation = neighbours.exact_generation();
     true
-}
-
-/// Keeps the entries with `keep[i]` of a per-particle array, in order.
-fn retain_by<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-    let mut k = 0;
-    for i in 0..v.len().min(keep.len()) {
-        if keep[i] {
-            v[k] = v[i];
-            k += 1;
-        }
-    }
-    v.truncate(k);
 }

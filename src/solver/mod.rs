@@ -313,14 +313,7 @@ impl Solver {
     /// Keeps the ALE reference offsets of the particles with `keep[i]` (after a removal).
     pub(crate) fn retain_ale_reference(&mut self, keep: &[bool]) {
         if self.ale_ref.len() == keep.len() {
-            let mut k = 0;
-            for (i, &kp) in keep.iter().enumerate() {
-                if kp {
-                    self.ale_ref[k] = self.ale_ref[i];
-                    k += 1;
-                }
-            }
-            self.ale_ref.truncate(k);
+            crate::particles::retain_field(&mut self.ale_ref, keep);
         }
     }
 

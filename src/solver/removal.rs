@@ -143,11 +143,7 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
     let old_density: Vec<f64> = (0..p.len()).filter(|&i| keep[i]).map(|i| p.density[i]).collect();
     let beside: Vec<bool> = (0..p.len()).filter(|&i| keep[i]).map(|i| beside[i]).collect();
     world.particles.retain(keep);
-    let mut k_new = 0;
-    world.acceleration.retain(|_| {
-        k_new += 1;
-        keep[k_new - 1]
-    });
+    crate::particles::retain_field(&mut world.acceleration, keep);
     solver.weights.truncate(world.particles.len());
     solver.retain_ale_reference(keep);
     if !solver.refresh_after_removal(world, keep) {
