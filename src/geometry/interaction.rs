@@ -81,12 +81,54 @@ pub struct ArcScratch {
     /// Crossing points per circle, flattened: (circle index, θ, cos θ, sin θ).
     crossings: Vec<(u32, f64, f64, f64)>,
     consts: Vec<AreaConsts>,
-    /// SoA copies of the circles' axes and offsets for the vectorisable coverage test.
-    ax: Vec<f64>,
-    ay: Vec<f64>,
-    az: Vec<f64>,
-    at: Vec<f64>,
+    /// How each circle relates to each other circle, `nc × nc` row-major ([`Relation`]).
+    relation: Vec<Relation>,
+    /// The circles that may cover points of the circle being walked (ascending index).
+    candidates: Vec<Candidate>,
     covered: Vec<u32>,
+    /// Tests only: classify no pair, test every arc midpoint against every circle.
+    #[cfg(test)]
+    test_every_circle: bool,
+}
+
+/// How circle `l` relates to the points of circle `k` (row `k` of [`ArcScratch::relation`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Relation {
+    /// Cap `l` misses circle `k` by more than the round-off margin: it covers none of its points.
+    Apart,
+    /// Cap `l` holds circle `k` by more than the margin: it covers every point of it.
+    Holds,
+    /// The circles cross, or are within the margin of touching: test every arc midpoint.
+    Test,
+}
+
+/// A circle that may cover points of the circle being walked, with what its test reads.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    axis: Vec3,
+    t: f64,
+    w: f64,
+    index: u32,
+    /// [`Relation::Holds`]: covered without the test.
+    holds: bool,
+}
+
+/// Margin of the coverage classification, relative to `h`. An arc midpoint is on its circle to
+/// a few ulps of `h`, so a cap that misses (holds) the whole circle by more than this misses
+/// (holds) every midpoint: the test of such a pair is skipped without changing a result.
+const RELATION_MARGIN: f64 = 1e-9;
+
+/// Extremes of `p·a_l` over the points `p` of circle `k`: `t_k c ∓ ρ_k √(1 − c²)` with
+/// `c = a_k·a_l` and `√(1 − c²) = |a_k × a_l|`; classified against `t_l` with the margin.
+#[inline]
+fn relation(tk: f64, rhok: f64, cosang: f64, sinang: f64, tl: f64, margin: f64) -> Relation {
+    if tk * cosang + rhok * sinang < tl - margin {
+        Relation::Apart
+    } else if tk * cosang - rhok * sinang > tl + margin {
+        Relation::Holds
+    } else {
+        Relation::Test
+    }
 }
 
 /// Result of one sphere, written into caller-provided slices aligned with its neighbour list.
@@ -241,7 +283,10 @@ pub fn process_sphere(
         scratch.circles.push(Circle { slot: slot as u32, axis, t, rho, e1, e2, w: wk });
     }
     let nc = scratch.circles.len();
-    // Crossings of every pair of circles.
+    scratch.relation.clear();
+    scratch.relation.resize(nc * nc, Relation::Test);
+    let margin = RELATION_MARGIN * h;
+    // Crossings of every pair of circles, and how each pair relates for the coverage test.
     for ka in 0..nc {
         for la in (ka + 1)..nc {
             let ck = &scratch.circles[ka];
@@ -249,6 +294,9 @@ pub fn process_sphere(
             let cosang = ck.axis.dot(&cl.axis);
             let cross = ck.axis.cross(&cl.axis);
             let s2 = cross.norm_squared();
+            let sinang = s2.sqrt();
+            scratch.relation[ka * nc + la] = relation(ck.t, ck.rho, cosang, sinang, cl.t, margin);
+            scratch.relation[la * nc + ka] = relation(cl.t, cl.rho, cosang, sinang, ck.t, margin);
             if s2 <= 1e-28 {
                 continue; // parallel planes: nested or disjoint circles, no crossing
             }
@@ -298,18 +346,14 @@ pub fn process_sphere(
     // Γ and S of full covers differ only by their weight w_i: accumulate per unit weight.
     let mut full_gamma_unit = Vec3::zeros();
     let mut full_scalar_unit = 0.0;
-    // Per-circle constants and SoA copies for the coverage test.
+    #[cfg(test)]
+    if scratch.test_every_circle {
+        scratch.relation.fill(Relation::Test);
+    }
+    // Per-circle constants of the scalar area.
     scratch.consts.clear();
-    scratch.ax.clear();
-    scratch.ay.clear();
-    scratch.az.clear();
-    scratch.at.clear();
     for c in &scratch.circles {
         scratch.consts.push(area_consts(c, h, &z));
-        scratch.ax.push(c.axis.x);
-        scratch.ay.push(c.axis.y);
-        scratch.az.push(c.axis.z);
-        scratch.at.push(c.t);
     }
     let mut cursor = 0usize;
     for ka in 0..nc {
@@ -321,6 +365,20 @@ pub fn process_sphere(
         let narcs = nang.max(1);
         let ck = scratch.circles[ka];
         let kc = scratch.consts[ka];
+        // The circles that may cover points of circle k, ascending, so that the covered list
+        // and the coverage sum below are those of a test against every circle.
+        scratch.candidates.clear();
+        for (la, (rel, cl)) in scratch.relation[ka * nc..(ka + 1) * nc].iter().zip(&scratch.circles).enumerate() {
+            if la != ka && *rel != Relation::Apart {
+                scratch.candidates.push(Candidate {
+                    axis: cl.axis,
+                    t: cl.t,
+                    w: cl.w,
+                    index: la as u32,
+                    holds: *rel == Relation::Holds,
+                });
+            }
+        }
         for ai in 0..narcs {
             let (e1, e2) = if nang == 0 {
                 ((0.0, 1.0, 0.0), (2.0 * PI, 1.0, 0.0))
@@ -351,11 +409,11 @@ pub fn process_sphere(
             // Coverage of the arc midpoint by the other circles (full covers are in s_full).
             scratch.covered.clear();
             let mut s0 = s_full;
-            for la in 0..nc {
-                let dotp = p.x * scratch.ax[la] + p.y * scratch.ay[la] + p.z * scratch.az[la];
-                if dotp > scratch.at[la] && la != ka {
-                    scratch.covered.push(la as u32);
-                    s0 += scratch.circles[la].w;
+            for c in &scratch.candidates {
+                let dotp = p.x * c.axis.x + p.y * c.axis.y + p.z * c.axis.z;
+                if c.holds || dotp > c.t {
+                    scratch.covered.push(c.index);
+                    s0 += c.w;
                 }
             }
             let va = arc_vector_area(&ck, e1, e2);
@@ -420,4 +478,93 @@ pub fn process_sphere(
         }
     }
     res
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// One sphere with every output, classified or testing every circle.
+    fn evaluate(nbrs: &[(Vec3, f64, f64)], every: bool, scratch: &mut ArcScratch) -> (Vec<Vec3>, Vec<f64>, SphereSelf) {
+        let mut gamma = vec![Vec3::zeros(); nbrs.len()];
+        let mut scalar = vec![0.0; nbrs.len()];
+        scratch.test_every_circle = every;
+        let res = process_sphere(
+            &Vec3::new(0.1, -0.2, 0.3),
+            1.05,
+            1.0,
+            nbrs.iter().map(|n| n.0 + Vec3::new(0.1, -0.2, 0.3)),
+            nbrs.iter().map(|n| n.1),
+            nbrs.iter().map(|n| n.2),
+            &ArcTolerances::default(),
+            scratch,
+            SphereOutput { gamma: &mut gamma, scalar: Some(&mut scalar) },
+        );
+        (gamma, scalar, res)
+    }
+
+    /// The classification of circle pairs only skips coverage tests whose answer is known, so
+    /// every output is bitwise that of testing each arc midpoint against every circle: on
+    /// jittered lattices, mixed radii and weights, and neighbours placed so that circles nearly
+    /// touch or nearly nest (within 1e-15–1e-6 of h), where a wrong skip would show.
+    #[test]
+    fn classified_coverage_is_bitwise_the_test_against_every_circle() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut scratch = ArcScratch::default();
+        let mut skipped = 0usize;
+        for case in 0..300 {
+            let mut nbrs = Vec::new();
+            for i in -2i32..=2 {
+                for j in -2i32..=2 {
+                    for k in -2i32..=2 {
+                        let jit = if case % 3 == 0 { 0.0 } else { 0.05 };
+                        let x = Vec3::new(i as f64, j as f64, k as f64)
+                            + Vec3::new(
+                                rng.random_range(-jit..=jit),
+                                rng.random_range(-jit..=jit),
+                                rng.random_range(-jit..=jit),
+                            );
+                        let hk = match case % 4 {
+                            0 | 1 => 1.05,
+                            2 => [0.525, 1.05, 2.1][rng.random_range(0..3)],
+                            _ => rng.random_range(0.4..2.2),
+                        };
+                        let wk = if case % 5 == 4 { rng.random_range(0.1..=1.0) } else { 1.0 };
+                        if x.norm() > 0.0 && x.norm() < 1.05 + hk {
+                            nbrs.push((x, hk, wk));
+                        }
+                    }
+                }
+            }
+            // Two neighbours whose circles nearly touch, or nearly nest.
+            let a = Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                .normalize();
+            let t1: f64 = rng.random_range(0.1..0.9);
+            let theta1 = (t1 / 1.05).acos();
+            let theta2: f64 = rng.random_range(0.2..1.0);
+            let eps = 10f64.powi(-rng.random_range(6..16)) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let sep = if case % 2 == 0 { theta1 + theta2 + eps } else { (theta1 - theta2).abs() + eps };
+            let perp = a.cross(&Vec3::new(0.3, 0.5, 0.8)).normalize();
+            let b = (a * sep.cos() + perp * sep.sin()).normalize();
+            // Equal radii: the circle of a neighbour at distance d sits at t = d/2.
+            for (dir, th) in [(a, theta1), (b, theta2)] {
+                let d = 2.0 * 1.05 * th.cos();
+                nbrs.push((dir * d, 1.05, 1.0));
+            }
+            let classified = evaluate(&nbrs, false, &mut scratch);
+            skipped += scratch.relation.iter().filter(|r| **r != Relation::Test).count();
+            let every = evaluate(&nbrs, true, &mut scratch);
+            for (s, (g1, g2)) in classified.0.iter().zip(&every.0).enumerate() {
+                for c in 0..3 {
+                    assert_eq!(g1[c].to_bits(), g2[c].to_bits(), "case {case}, Γ at slot {s}");
+                }
+            }
+            for (s1, s2) in classified.1.iter().zip(&every.1) {
+                assert_eq!(s1.to_bits(), s2.to_bits(), "case {case}, S");
+            }
+            assert_eq!(classified.2, every.2, "case {case}, self sums");
+        }
+        assert!(skipped > 10_000, "the classification skipped only {skipped} pair tests");
+    }
 }
