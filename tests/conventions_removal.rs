@@ -190,8 +190,9 @@ fn an_intact_lattice_is_connected_through_its_face_edge_and_corner_pairs_but_not
 
 #[test]
 fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_at_rest() {
-    // Amortised geometry drifts from the exact one; at an impact boundary the solver is rebuilt
-    // on exact volumes. The drift must go into the void volumes, not into the pressures.
+    // Amortised geometry drifts from the exact one; a run resumed from a checkpoint without its
+    // geometry history is rebuilt on exact volumes. The drift must go into the void volumes, not
+    // into the pressures.
     let mat = ti64(ModelName::JohnsonCook, "");
     let dx = 5.0e-6;
     let mut p = block(7, 7, 5, dx);
@@ -221,14 +222,14 @@ fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_a
     s.step(&mut w, tiny).expect("step");
     let p_before = w.particles.pressure.clone();
     let amortised = w.particles.volume.clone();
-    // The impact boundary: a fresh solver on exact geometry, the jumps folded in.
-    let mut s = Solver::new(params, mat, contact, &mut w);
+    // The resume without a history: a fresh solver on exact geometry, the jumps folded in.
+    let (mut s, continued) = Solver::resume(params, mat, contact, &mut w, None);
+    assert!(!continued);
     let drift =
         (0..amortised.len()).map(|i| ((w.particles.volume[i] - amortised[i]) / amortised[i]).abs()).fold(0.0, f64::max);
     let k = s.material.bulk_modulus();
     eprintln!("largest relative volume drift {drift:.3e} (a pressure jump of up to {:.3e} Pa unfolded)", drift * k);
     assert!(drift > 1e-9, "the test needs drift to be meaningful: {drift:e}");
-    removal::fold_volume_jumps(&mut w.particles, &amortised);
     for v in w.particles.velocity.iter_mut() {
         *v = Vec3::zeros();
     }

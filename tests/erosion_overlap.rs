@@ -4,6 +4,7 @@
 //! records come in impact order and partition the eroded mass, the run takes fewer steps than
 //! the sequential one, and a run stopped with spheres in flight resumes bitwise.
 use fvpm::case::ResolvedCase;
+use fvpm::io::checkpoint::{read_checkpoint, read_checkpoint_geometry, write_checkpoint};
 use fvpm::io::summary::{read_impacts_csv, read_summary, ImpactRecord};
 use fvpm::run::{RunObserver, RunOutcome, Simulation};
 use fvpm::solver::StepInfo;
@@ -97,7 +98,12 @@ fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
     sim.max_steps = Some(2 * steps / 3);
     assert_eq!(sim.run().expect("run"), RunOutcome::Interrupted);
     assert!(!sim.state.impacts.is_empty() && !sim.state.in_flight.is_empty(), "not stopped between impacts");
+    // The checkpoint carries the geometry history, so the resume starts at the stop itself.
+    let stopped_at = sim.state.world.steps;
+    let geometry = read_checkpoint_geometry(&part.join("checkpoint.h5")).expect("checkpoint");
+    assert!(geometry.is_some_and(|g| g.gamma_on.len() == g.index.len() && !g.index.is_empty()));
     let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, true, -1).expect("resume");
+    assert_eq!(sim.state.world.steps, stopped_at, "resumed from another step than the stop");
     assert_eq!(sim.run().expect("resumed run"), RunOutcome::Completed);
 
     let (a, b) = (read_impacts_csv(&whole).expect("csv"), read_impacts_csv(&part).expect("csv"));
@@ -111,4 +117,48 @@ fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
     }
     let (s, t) = (read_summary(&whole).expect("summary"), read_summary(&part).expect("summary"));
     assert_eq!((s.steps, s.target_mass_kg.to_bits()), (t.steps, t.target_mass_kg.to_bits()));
+}
+
+/// A checkpoint without its geometry history (an older build's, or one stripped of the group)
+/// still resumes: the geometry is evaluated afresh, the volume jumps go into the void volumes
+/// (so no pressure jump), and the run completes with the same removals as the uninterrupted one
+/// and results within the amortisation's tolerance of it.
+#[test]
+fn a_checkpoint_without_its_geometry_history_resumes_from_fresh_geometry() {
+    let whole = scratch("whole-nohist");
+    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &whole, false, -1).expect("prepare");
+    assert_eq!(sim.run().expect("run"), RunOutcome::Completed);
+    let steps = sim.state.world.steps;
+
+    let part = scratch("part-nohist");
+    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, false, -1).expect("prepare");
+    sim.max_steps = Some(steps / 2);
+    assert_eq!(sim.run().expect("run"), RunOutcome::Interrupted);
+    let ck = part.join("checkpoint.h5");
+    let (particles, json) = read_checkpoint(&ck).expect("checkpoint");
+    write_checkpoint(&ck, &particles, &json, None).expect("stripped checkpoint");
+    assert!(read_checkpoint_geometry(&ck).expect("checkpoint").is_none());
+    let pressure_before = particles.pressure.clone();
+    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, true, -1).expect("resume");
+    // Densities from m/(V − V̂) are those of the checkpoint (the jumps are in V̂).
+    let p = &sim.state.world.particles;
+    for i in 0..p.len() {
+        let rho = p.mass[i] / (p.volume[i] - p.void_volume[i]);
+        assert!((rho / p.density[i] - 1.0).abs() < 1e-12, "density of particle {i} jumped on resume");
+    }
+    assert_eq!(p.pressure, pressure_before);
+    assert_eq!(sim.run().expect("resumed run"), RunOutcome::Completed);
+    let (a, b) = (read_impacts_csv(&whole).expect("csv"), read_impacts_csv(&part).expect("csv"));
+    assert_eq!(a.len(), b.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x.cumulative_eroded_mass_kg, y.cumulative_eroded_mass_kg, "impact {k}: other removals");
+        let rel = |u: f64, v: f64| (u - v).abs() / u.abs().max(1e-300);
+        assert!(rel(x.restitution, y.restitution) < 1e-3, "impact {k}: e {} against {}", y.restitution, x.restitution);
+        assert!(
+            rel(x.max_normal_force_n, y.max_normal_force_n) < 1e-3,
+            "impact {k}: F {} against {}",
+            y.max_normal_force_n,
+            x.max_normal_force_n
+        );
+    }
 }

@@ -19,6 +19,21 @@
 //! | `particles/fixed` | n | u8 | `fixed` (0/1) |
 //! | `state_json` | scalar | variable-length UTF-8 | the rest of the run's state, JSON from the caller |
 //!
+//! An amortised run also stores its geometry history, group `geometry` ([`GeometryState`];
+//! `m` neighbour slots): without it `--resume` evaluates the geometry afresh and the run
+//! continues, but not bit for bit as the uninterrupted one ([`crate::solver::Solver::resume`]).
+//! A reader that does not know the group ignores it, so the version stays 2.
+//!
+//! | dataset | shape | type | field |
+//! |---|---|---|---|
+//! | `geometry/ptr` | n + 1 | u32 | exact neighbour CSR row offsets |
+//! | `geometry/index` | m | u32 | neighbour per slot |
+//! | `geometry/gamma_on`, `geometry/rel_ref` | m × 3 | f64 | Γ per slot, the amortisation's reference `xₖ − xⱼ` |
+//! | `geometry/boundary_vector` | n × 3 | f64 | βᵇ |
+//! | `geometry/boundary_area` | n | f64 | Aᵇ |
+//! | `geometry/arcs` | n | u32 | arcs at the last evaluation |
+//! | `geometry/ale_ref` | n × 3 or 0 × 3 | f64 | ALE reference offsets (none when shifting is off) |
+//!
 //! Version 2 added `void_volume` and books as eroded the whole mass of removed particles;
 //! version 1 checkpoints (eroded mass as ρ × lost domain volume) are refused, not converted.
 //!
@@ -30,7 +45,9 @@
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use super::atomic::write_atomic_with;
+use crate::math::Vec3;
 use crate::particles::{Column, ColumnKind, Particles};
+use crate::solver::{GeometryState, GeometryStateRef};
 use hdf5::types::VarLenUnicode;
 use hdf5::{File, Group, H5Type};
 use std::path::Path;
@@ -125,8 +142,14 @@ impl From<CheckpointError> for crate::error::FvpmError {
     }
 }
 
-/// Writes `particles` and the caller's `state_json` to `path` atomically (module docs).
-pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) -> Result<(), CheckpointError> {
+/// Writes `particles`, the caller's `state_json` and the solver's geometry history (when it has
+/// one) to `path` atomically (module docs).
+pub fn write_checkpoint(
+    path: &Path,
+    particles: &Particles,
+    state_json: &str,
+    geometry: Option<GeometryStateRef<'_>>,
+) -> Result<(), CheckpointError> {
     let shown = path.display().to_string();
     let n = particles.len();
     if let Some((name, len)) = particles.field_lengths().into_iter().find(|(_, l)| *l != n) {
@@ -149,6 +172,17 @@ pub fn write_checkpoint(path: &Path, particles: &Particles, state_json: &str) ->
             write_column(&g, name, &column)?;
         }
         f.new_dataset::<VarLenUnicode>().create("state_json")?.write_scalar(&state)?;
+        if let Some(gs) = geometry {
+            let g = f.create_group("geometry")?;
+            write_1d(&g, "ptr", gs.ptr)?;
+            write_1d(&g, "index", gs.index)?;
+            write_vec3(&g, "gamma_on", gs.gamma_on)?;
+            write_vec3(&g, "rel_ref", gs.rel_ref)?;
+            write_vec3(&g, "boundary_vector", gs.boundary_vector)?;
+            write_1d(&g, "boundary_area", gs.boundary_area)?;
+            write_1d(&g, "arcs", gs.arcs)?;
+            write_vec3(&g, "ale_ref", gs.ale_ref)?;
+        }
         f.close()
     })
     .map_err(|e| CheckpointError::Write { path: shown, reason: e.reason })
@@ -176,7 +210,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
     if version != CHECKPOINT_VERSION {
         return Err(CheckpointError::Version { path: shown, found: version.to_string(), expected: CHECKPOINT_VERSION });
     }
-    let r = Reader { path: &shown };
+    let r = Reader { path: &shown, group: "particles" };
     let g = f.group("particles").map_err(|e| CheckpointError::Dataset {
         path: shown.clone(),
         name: "particles".into(),
@@ -205,6 +239,46 @@ pub fn read_checkpoint(path: &Path) -> Result<(Particles, String), CheckpointErr
     Ok((ps, state.as_str().to_string()))
 }
 
+/// Reads the geometry history of a checkpoint written by [`write_checkpoint`]: `None` when the
+/// file has none (an exact-geometry run, or an older build's checkpoint). The lengths are
+/// checked against each other here and against the world by the solver.
+pub fn read_checkpoint_geometry(path: &Path) -> Result<Option<GeometryState>, CheckpointError> {
+    let shown = path.display().to_string();
+    let f = File::open(path).map_err(|e| CheckpointError::Open { path: shown.clone(), reason: e.to_string() })?;
+    let Ok(g) = f.group("geometry") else { return Ok(None) };
+    let r = Reader { path: &shown, group: "geometry" };
+    let ptr: Vec<u32> = r.any_column(&g, "ptr")?;
+    let n = ptr.len().saturating_sub(1);
+    let m = ptr.last().copied().unwrap_or(0) as usize;
+    let vec3 = |name: &str, rows: usize| -> Result<Vec<Vec3>, CheckpointError> {
+        let (_, flat) = r.flat_rows(&g, name, Some(rows), 3)?;
+        Ok(flat.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect())
+    };
+    let ale_rows = {
+        let ds = r.open(&g, "ale_ref")?;
+        ds.shape().first().copied().unwrap_or(0)
+    };
+    if ale_rows != 0 && ale_rows != n {
+        return Err(r.shape_err("ale_ref", vec![ale_rows, 3], vec![n, 3]));
+    }
+    Ok(Some(GeometryState {
+        index: r.column(&g, "index", m)?,
+        gamma_on: vec3("gamma_on", m)?,
+        rel_ref: vec3("rel_ref", m)?,
+        boundary_vector: vec3("boundary_vector", n)?,
+        boundary_area: r.column(&g, "boundary_area", n)?,
+        arcs: r.column(&g, "arcs", n)?,
+        ale_ref: vec3("ale_ref", ale_rows)?,
+        ptr,
+    }))
+}
+
+/// `n × 3` doubles, one row per vector.
+fn write_vec3(g: &Group, name: &str, data: &[Vec3]) -> Result<(), hdf5::Error> {
+    let flat: Vec<f64> = data.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+    g.new_dataset::<f64>().shape((data.len(), 3)).create(name)?.write_raw(&flat)
+}
+
 fn write_1d<T: H5Type>(g: &Group, name: &str, data: &[T]) -> Result<(), hdf5::Error> {
     g.new_dataset::<T>().shape(data.len()).create(name)?.write_raw(data)
 }
@@ -223,25 +297,27 @@ fn write_column(g: &Group, name: &str, column: &Column) -> Result<(), hdf5::Erro
 
 struct Reader<'a> {
     path: &'a str,
+    /// The group the datasets are read from (for the messages).
+    group: &'a str,
 }
 
 impl Reader<'_> {
     fn open(&self, g: &Group, name: &str) -> Result<hdf5::Dataset, CheckpointError> {
         g.dataset(name).map_err(|e| CheckpointError::Dataset {
             path: self.path.to_string(),
-            name: format!("particles/{name}"),
+            name: format!("{}/{name}", self.group),
             reason: format!("missing ({e})"),
         })
     }
 
     fn shape_err(&self, name: &str, found: Vec<usize>, expected: Vec<usize>) -> CheckpointError {
-        CheckpointError::Shape { path: self.path.to_string(), name: format!("particles/{name}"), found, expected }
+        CheckpointError::Shape { path: self.path.to_string(), name: format!("{}/{name}", self.group), found, expected }
     }
 
     fn read_err(&self, name: &str, e: hdf5::Error) -> CheckpointError {
         CheckpointError::Dataset {
             path: self.path.to_string(),
-            name: format!("particles/{name}"),
+            name: format!("{}/{name}", self.group),
             reason: e.to_string(),
         }
     }
@@ -257,6 +333,16 @@ impl Reader<'_> {
             return Err(self.shape_err(name, vec![v.len()], vec![n]));
         }
         Ok(v)
+    }
+
+    /// A one-dimensional dataset of any length.
+    fn any_column<T: H5Type>(&self, g: &Group, name: &str) -> Result<Vec<T>, CheckpointError> {
+        let ds = self.open(g, name)?;
+        let shape = ds.shape();
+        if shape.len() != 1 {
+            return Err(self.shape_err(name, shape.clone(), vec![shape.first().copied().unwrap_or(0)]));
+        }
+        ds.read_raw().map_err(|e| self.read_err(name, e))
     }
 
     /// A dataset of `rows × width` doubles (`rows` from the file when `n` is `None`): the row
@@ -352,13 +438,13 @@ mod tests {
         let path = d.join("checkpoint.h5");
         let p = random_particles(257, 42);
         let state = r#"{"impact": 17, "time_s": 1.25e-6, "rng": [1, 2, 3], "name": "Ti-6Al-4V µ"}"#;
-        write_checkpoint(&path, &p, state).unwrap();
+        write_checkpoint(&path, &p, state, None).unwrap();
         let (q, s) = read_checkpoint(&path).unwrap();
         assert_eq!(s, state);
         assert_eq!(q.len(), 257);
         assert_eq!(bits(&q), bits(&p));
         // Overwrite with a smaller state: still only the final file in the folder.
-        write_checkpoint(&path, &random_particles(3, 1), "{}").unwrap();
+        write_checkpoint(&path, &random_particles(3, 1), "{}", None).unwrap();
         let (q, _) = read_checkpoint(&path).unwrap();
         assert_eq!(q.len(), 3);
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
@@ -366,10 +452,47 @@ mod tests {
     }
 
     #[test]
+    fn the_geometry_history_round_trips_bitwise_and_is_absent_when_not_written() {
+        let d = scratch("geometry");
+        let path = d.join("checkpoint.h5");
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut v =
+            |k: usize| -> Vec<Vec3> { (0..k).map(|_| Vec3::new(rng.random(), rng.random(), rng.random())).collect() };
+        let st = GeometryState {
+            ptr: vec![0, 2, 3, 5],
+            index: vec![1, 2, 0, 0, 1],
+            gamma_on: v(5),
+            rel_ref: v(5),
+            boundary_vector: v(3),
+            boundary_area: vec![0.0, 1.5e-11, f64::MIN_POSITIVE],
+            arcs: vec![7, 0, 12],
+            ale_ref: Vec::new(),
+        };
+        let r = GeometryStateRef {
+            ptr: &st.ptr,
+            index: &st.index,
+            gamma_on: &st.gamma_on,
+            rel_ref: &st.rel_ref,
+            boundary_vector: &st.boundary_vector,
+            boundary_area: &st.boundary_area,
+            arcs: &st.arcs,
+            ale_ref: &st.ale_ref,
+        };
+        write_checkpoint(&path, &random_particles(3, 2), "{}", Some(r)).unwrap();
+        let back = read_checkpoint_geometry(&path).unwrap().expect("a geometry group");
+        assert_eq!(back, st);
+        let bits =
+            |v: &[Vec3]| v.iter().flat_map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()]).collect::<Vec<_>>();
+        assert_eq!(bits(&back.gamma_on), bits(&st.gamma_on));
+        write_checkpoint(&path, &random_particles(3, 2), "{}", None).unwrap();
+        assert_eq!(read_checkpoint_geometry(&path).unwrap(), None);
+    }
+
+    #[test]
     fn empty_particle_set_round_trips() {
         let d = scratch("empty");
         let path = d.join("checkpoint.h5");
-        write_checkpoint(&path, &Particles::default(), "{}").unwrap();
+        write_checkpoint(&path, &Particles::default(), "{}", None).unwrap();
         let (q, s) = read_checkpoint(&path).unwrap();
         assert!(q.is_empty());
         assert_eq!(s, "{}");
@@ -380,7 +503,7 @@ mod tests {
     fn truncated_file_is_an_open_error() {
         let d = scratch("trunc");
         let path = d.join("checkpoint.h5");
-        write_checkpoint(&path, &random_particles(500, 3), "{}").unwrap();
+        write_checkpoint(&path, &random_particles(500, 3), "{}", None).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         for keep in [bytes.len() / 2, 100, 0] {
             std::fs::write(&path, &bytes[..keep]).unwrap();
@@ -432,7 +555,7 @@ mod tests {
     fn missing_dataset_and_inconsistent_lengths_are_rejected() {
         let d = scratch("shape");
         let path = d.join("checkpoint.h5");
-        write_checkpoint(&path, &random_particles(10, 5), "{}").unwrap();
+        write_checkpoint(&path, &random_particles(10, 5), "{}", None).unwrap();
         {
             let f = File::open_rw(&path).unwrap();
             let g = f.group("particles").unwrap();
@@ -454,10 +577,10 @@ mod tests {
     fn inconsistent_particles_are_not_written_and_old_file_survives() {
         let d = scratch("badwrite");
         let path = d.join("checkpoint.h5");
-        write_checkpoint(&path, &random_particles(4, 5), "{\"a\":1}").unwrap();
+        write_checkpoint(&path, &random_particles(4, 5), "{\"a\":1}", None).unwrap();
         let mut p = random_particles(4, 6);
         p.damping.pop();
-        let e = write_checkpoint(&path, &p, "{}").expect_err("must fail");
+        let e = write_checkpoint(&path, &p, "{}", None).expect_err("must fail");
         assert!(e.to_string().contains("damping"), "{e}");
         let (_, s) = read_checkpoint(&path).unwrap();
         assert_eq!(s, "{\"a\":1}");

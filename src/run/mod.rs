@@ -293,7 +293,6 @@ impl Simulation {
                     obs.on_frame_due(self)?;
                     self.state.steps_since_frame = 0;
                 }
-                self.restart_solver();
                 obs.on_impact_end(self)?;
             }
         }
@@ -476,31 +475,6 @@ impl Simulation {
         let g = crater::crater_geometry(s0, &now);
         (rec.crater_depth_m, rec.lip_height_m, rec.crater_volume_m3) = (g.depth_m, g.lip_height_m, g.volume_m3);
         self.state.impacts.push(rec);
-    }
-
-    /// Rebuilds the solver from the world alone, exactly as `--resume` does from the checkpoint
-    /// about to be written: fresh neighbour lists, exact geometry and volumes at the current
-    /// positions (their jumps folded into the void volumes, so no pressure jumps), amortisation
-    /// state from scratch (the domain radius is kept). The solver's history
-    /// (geometry amortisation references, neighbour build positions) is not in the checkpoint,
-    /// so without this a run resumed from an impact-boundary checkpoint would continue from
-    /// other geometry than the uninterrupted run and differ in the last bits.
-    fn restart_solver(&mut self) {
-        let s = &self.solver;
-        let (params, material, contact) = (s.params.clone(), s.material.clone(), s.contact);
-        let domain_radius = s.domain_radius;
-        let times = s.times;
-        let (evaluated, offered) = s.geometry_evaluation_counts();
-        let amortised_volume = self.state.world.particles.volume.clone();
-        self.solver = Solver::new(params, material, contact, &mut self.state.world);
-        // The exact volumes differ from the amortised ones by the drift of the impact; the jump
-        // goes into the void volumes, so densities and pressures carry over unchanged.
-        crate::solver::removal::fold_volume_jumps(&mut self.state.world.particles, &amortised_volume);
-        // The allowed domain stays the one of the initial target (setup::prepare does the same).
-        self.solver.domain_radius = domain_radius;
-        // Diagnostics accumulate over the run (the rebuild's own evaluation is not counted).
-        self.solver.times = times;
-        self.solver.set_geometry_evaluation_counts(evaluated, offered);
     }
 }
 

@@ -30,8 +30,7 @@ pub trait RunObserver {
     fn on_frame_due(&mut self, _sim: &Simulation) -> Result<(), FvpmError> {
         Ok(())
     }
-    /// An impact has finished: its record is the last of `sim.state.impacts`, and the solver has
-    /// been rebuilt from the world (the state a checkpoint holds).
+    /// An impact has finished: its record is the last of `sim.state.impacts`.
     fn on_impact_end(&mut self, _sim: &Simulation) -> Result<(), FvpmError> {
         Ok(())
     }
@@ -94,19 +93,14 @@ impl RunFiles {
         self.fields.as_mut().ok_or_else(|| FvpmError::Run("fields file written before the run started".into()))
     }
 
-    /// Writes the checkpoint: the world's JSON (without its particles) and the particle arrays.
-    /// With the amortised geometry a stop inside an impact keeps the checkpoint of the last
-    /// impact boundary, and the partial impact is redone on `--resume`: the solver also holds Γ
-    /// of earlier configurations, which the checkpoint cannot restore bit for bit, so resume
-    /// stays bitwise identical to an uninterrupted run either way.
-    fn checkpoint(sim: &Simulation, inside_impact_allowed: bool) -> Result<(), FvpmError> {
-        if !inside_impact_allowed && sim.solver.params.geometry_tolerance > 0.0 && !sim.state.in_flight.is_empty() {
-            return Ok(());
-        }
+    /// Writes the checkpoint: the world's JSON (without its particles), the particle arrays and
+    /// the solver's geometry history (Γ of earlier configurations, which the positions cannot
+    /// reproduce), so `--resume` continues bitwise from any step boundary, inside an impact too.
+    fn checkpoint(sim: &Simulation) -> Result<(), FvpmError> {
         let path = sim.out.checkpoint();
         let json = serde_json::to_string(&sim.state)
             .map_err(|e| FvpmError::Io { path: path.display().to_string(), reason: e.to_string() })?;
-        checkpoint::write_checkpoint(&path, &sim.state.world.particles, &json)?;
+        checkpoint::write_checkpoint(&path, &sim.state.world.particles, &json, sim.solver.geometry_state())?;
         Ok(())
     }
 
@@ -136,7 +130,7 @@ impl RunObserver for RunFiles {
         });
         if !sim.out.checkpoint().exists() {
             // A stop before the first impact ends resumes from here.
-            Self::checkpoint(sim, true)?;
+            Self::checkpoint(sim)?;
         }
         Ok(())
     }
@@ -148,18 +142,18 @@ impl RunObserver for RunFiles {
     }
 
     fn on_impact_end(&mut self, sim: &Simulation) -> Result<(), FvpmError> {
-        Self::checkpoint(sim, true)?;
+        Self::checkpoint(sim)?;
         Self::summary(sim, RunStatus::Running, None)
     }
 
     fn on_stop(&mut self, sim: &Simulation, why: StopReason) -> Result<(), FvpmError> {
         match why {
             StopReason::Interrupted => {
-                Self::checkpoint(sim, false)?;
+                Self::checkpoint(sim)?;
                 Self::summary(sim, RunStatus::Running, None)
             }
             StopReason::Completed => {
-                Self::checkpoint(sim, true)?;
+                Self::checkpoint(sim)?;
                 Self::summary(sim, RunStatus::Completed, None)
             }
         }
@@ -168,7 +162,7 @@ impl RunObserver for RunFiles {
     fn on_failure(&mut self, sim: &Simulation, reason: &str, in_step: bool) -> Result<(), FvpmError> {
         if in_step {
             // Best effort: the state that failed, for inspection.
-            let _ = Self::checkpoint(sim, true);
+            let _ = Self::checkpoint(sim);
         }
         Self::summary(sim, RunStatus::Failed, Some(reason.to_owned()))
     }

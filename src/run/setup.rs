@@ -318,6 +318,7 @@ pub fn prepare(
     // the finest spacing.
     let initial_surface =
         super::crater::HeightMap::of(&fresh, 0.5 * case.target.fine_width, 0.5 * case.target.finest_spacing);
+    let mut geometry_state = None;
     let state = if resume {
         let ck = out.checkpoint();
         let bad = |reason: String| FvpmError::Input(InputError::new(ck.display().to_string(), "--resume", reason));
@@ -334,12 +335,31 @@ pub fn prepare(
         }
         check_checkpoint_matches_case(&particles, st.world.failures.len(), &fresh).map_err(bad)?;
         st.world.particles = particles;
+        geometry_state = crate::io::checkpoint::read_checkpoint_geometry(&ck).map_err(|e| bad(e.to_string()))?;
         st
     } else {
         fresh_state(World { particles: fresh.clone(), ..Default::default() })
     };
     let mut state = state;
-    let mut solver = Solver::new(params, mat, contact, &mut state.world);
+    let mut solver = if resume {
+        let why = if geometry_state.is_some() {
+            "its geometry history does not fit its particles"
+        } else {
+            "it has no geometry history (written by an older build, or stripped)"
+        };
+        let amortised = params.geometry_tolerance > 0.0;
+        let (solver, continued) = Solver::resume(params, mat, contact, &mut state.world, geometry_state);
+        if amortised && !continued && verbosity >= 0 {
+            eprintln!(
+                "{case_label}: warning: {}: {why}; the geometry is evaluated afresh, so the run does not \
+                 continue bit for bit as an uninterrupted one",
+                out.checkpoint().display()
+            );
+        }
+        solver
+    } else {
+        Solver::new(params, mat, contact, &mut state.world)
+    };
     // The allowed domain is the one of the case's initial target (as in a fresh run), not of
     // the checkpoint's positions: otherwise a run that failed because a particle left the
     // domain would, resumed, take that particle's position as the new extent and go on.

@@ -51,6 +51,51 @@ use geometry_refresh::Amortisation;
 use outcome::StageTimer;
 use rayon::prelude::*;
 
+/// The geometry history of an amortised run at a step boundary, as a checkpoint stores it
+/// ([`Solver::geometry_state`], [`Solver::resume`]): Γ of each sphere was evaluated at that
+/// sphere's own last evaluation, which the positions alone cannot reproduce. Slots follow the
+/// exact neighbour CSR (`ptr`, `index`), rebuilt from the positions on resume and compared.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GeometryState {
+    /// CSR row offsets of the exact neighbour lists (n + 1).
+    pub ptr: Vec<u32>,
+    /// Neighbour index per slot (rows ascending).
+    pub index: Vec<u32>,
+    /// `Γ_{n o}` per slot, m² ([`Geometry::gamma_on`]).
+    pub gamma_on: Vec<Vec3>,
+    /// `xₖ − xⱼ` per slot at sphere j's last evaluation, m (the amortisation's reference).
+    pub rel_ref: Vec<Vec3>,
+    /// Free-surface vector βᵇᵢ per particle, m².
+    pub boundary_vector: Vec<Vec3>,
+    /// Free-surface area Aᵇᵢ per particle, m².
+    pub boundary_area: Vec<f64>,
+    /// Arcs per particle at its last evaluation (diagnostic).
+    pub arcs: Vec<u32>,
+    /// ALE reference offsets per particle, m (empty when shifting is off).
+    pub ale_ref: Vec<Vec3>,
+}
+
+/// [`GeometryState`] borrowed from a running solver (for writing a checkpoint).
+#[derive(Clone, Copy, Debug)]
+pub struct GeometryStateRef<'a> {
+    /// See [`GeometryState::ptr`].
+    pub ptr: &'a [u32],
+    /// See [`GeometryState::index`].
+    pub index: &'a [u32],
+    /// See [`GeometryState::gamma_on`].
+    pub gamma_on: &'a [Vec3],
+    /// See [`GeometryState::rel_ref`].
+    pub rel_ref: &'a [Vec3],
+    /// See [`GeometryState::boundary_vector`].
+    pub boundary_vector: &'a [Vec3],
+    /// See [`GeometryState::boundary_area`].
+    pub boundary_area: &'a [f64],
+    /// See [`GeometryState::arcs`].
+    pub arcs: &'a [u32],
+    /// See [`GeometryState::ale_ref`].
+    pub ale_ref: &'a [Vec3],
+}
+
 /// The solver: material, parameters, neighbour search, geometry and scratch.
 #[derive(Debug)]
 pub struct Solver {
@@ -83,33 +128,9 @@ impl Solver {
     /// Builds a solver and initialises the target: exact volumes, `mᵢ = ρ₀Vᵢ`, `ρᵢ = ρ₀`
     /// (a world with `initial_mass > 0` is a resumed one and keeps its masses).
     pub fn new(params: SolverParams, material: Material, contact: ContactParams, world: &mut World) -> Self {
-        let n = world.particles.len();
-        world.particles.void_volume.resize(n, 0.0);
-        let p = &world.particles;
-        let dx_min = p.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
-        let extent = p.position.iter().map(|x| x.norm()).fold(0.0, f64::max);
-        let c_long = material.longitudinal_wave_speed();
-        let c_shear = material.shear_wave_speed();
-        let mut s = Solver {
-            neighbours: NeighbourSearch::new(params.skin_fraction * dx_min),
-            params,
-            material,
-            contact,
-            geometry: Geometry::default(),
-            weights: vec![1.0; world.particles.len()],
-            domain_radius: 10.0 * extent.max(1e-9),
-            ws: Workspace::default(),
-            amort: Amortisation::default(),
-            ale_ref: Vec::new(),
-            times: StageTimes::default(),
-            c_long,
-            c_shear,
-        };
+        let mut s = Self::bare(params, material, contact, world);
         s.refresh_geometry(world);
-        if s.params.ale.shift > 0.0 {
-            let p = &world.particles;
-            ale::centroid_offsets_into(&s.geometry, s.neighbours.exact(), &p.position, &mut s.ale_ref);
-        }
+        s.init_ale_reference(world);
         if world.initial_mass > 0.0 {
             return s; // resumed world: masses, densities and accelerations come from the checkpoint
         }
@@ -123,6 +144,126 @@ impl Solver {
         world.initial_mass = p.total_mass();
         world.acceleration = vec![Vec3::zeros(); p.len()];
         s
+    }
+
+    /// A solver for a world resumed from a checkpoint. With the geometry history the checkpoint
+    /// carried ([`Solver::geometry_state`]) the solver continues exactly where the run stopped:
+    /// the neighbour lists are rebuilt from the positions (they depend on nothing else) and must
+    /// equal the stored ones, and Γ, the evaluation references and the free-surface sums are
+    /// taken over, with the checkpoint's volumes. Without it (a checkpoint of an exact-geometry
+    /// run, of an older build, or one whose lists do not match) the geometry is evaluated
+    /// exactly at the current positions and the volume jumps go into the void volumes, so
+    /// densities and pressures carry over unchanged; the run then continues from fresher
+    /// geometry than the uninterrupted one would have. Returns whether the history was used.
+    pub fn resume(
+        params: SolverParams,
+        material: Material,
+        contact: ContactParams,
+        world: &mut World,
+        state: Option<GeometryState>,
+    ) -> (Self, bool) {
+        if let Some(st) = state.filter(|_| params.geometry_tolerance > 0.0 && world.initial_mass > 0.0) {
+            let mut s = Self::bare(params.clone(), material.clone(), contact, world);
+            if s.take_geometry_state(world, st) {
+                return (s, true);
+            }
+        }
+        let volumes = world.particles.volume.clone();
+        let s = Self::new(params, material, contact, world);
+        removal::fold_volume_jumps(&mut world.particles, &volumes);
+        (s, false)
+    }
+
+    /// The geometry history a checkpoint needs for [`Solver::resume`] to continue bitwise:
+    /// `None` when the geometry is exact every step (nothing to carry) or not built yet.
+    pub fn geometry_state(&self) -> Option<GeometryStateRef<'_>> {
+        let nb = self.neighbours.exact();
+        let valid = self.params.geometry_tolerance > 0.0
+            && self.amort.valid
+            && self.amort.rel_ref.len() == nb.index.len()
+            && self.geometry.gamma_on.len() == nb.index.len();
+        valid.then_some(GeometryStateRef {
+            ptr: &nb.ptr,
+            index: &nb.index,
+            gamma_on: &self.geometry.gamma_on,
+            rel_ref: &self.amort.rel_ref,
+            boundary_vector: &self.geometry.boundary_vector,
+            boundary_area: &self.geometry.boundary_area,
+            arcs: &self.geometry.arcs,
+            ale_ref: &self.ale_ref,
+        })
+    }
+
+    /// Installs a stored geometry history if it fits the world (module docs of [`Solver::resume`]).
+    fn take_geometry_state(&mut self, world: &mut World, st: GeometryState) -> bool {
+        let p = &world.particles;
+        let n = p.len();
+        let _ = self.neighbours.update(&p.position, &p.support_radius);
+        let nb = self.neighbours.exact();
+        let m = nb.index.len();
+        let ale_ok = if self.params.ale.shift > 0.0 { st.ale_ref.len() == n } else { st.ale_ref.is_empty() };
+        let fits = nb.ptr == st.ptr
+            && nb.index == st.index
+            && st.gamma_on.len() == m
+            && st.rel_ref.len() == m
+            && st.boundary_vector.len() == n
+            && st.boundary_area.len() == n
+            && st.arcs.len() == n
+            && ale_ok;
+        if !fits {
+            self.neighbours.invalidate();
+            return false;
+        }
+        let g = &mut self.geometry;
+        g.gamma_on = st.gamma_on;
+        g.boundary_vector = st.boundary_vector;
+        g.boundary_area = st.boundary_area;
+        g.arcs = st.arcs;
+        // The scalar twins are not kept between full evaluations (`Geometry::compute_vectors`);
+        // every reader evaluates the spheres it reads first.
+        g.scalar_on = vec![0.0; m];
+        g.self_scalar = vec![0.0; n];
+        g.sync_gamma_in(nb, None);
+        self.amort.rel_ref = st.rel_ref;
+        self.amort.prev.clone_from(nb);
+        self.amort.prev_generation = self.neighbours.exact_generation();
+        self.amort.valid = true;
+        self.ale_ref = st.ale_ref;
+        true
+    }
+
+    /// The solver's parts without any geometry (neighbours and Γ still to build).
+    fn bare(params: SolverParams, material: Material, contact: ContactParams, world: &mut World) -> Self {
+        let n = world.particles.len();
+        world.particles.void_volume.resize(n, 0.0);
+        let p = &world.particles;
+        let dx_min = p.spacing.iter().cloned().fold(f64::INFINITY, f64::min);
+        let extent = p.position.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        let c_long = material.longitudinal_wave_speed();
+        let c_shear = material.shear_wave_speed();
+        Solver {
+            neighbours: NeighbourSearch::new(params.skin_fraction * dx_min),
+            params,
+            material,
+            contact,
+            geometry: Geometry::default(),
+            weights: vec![1.0; world.particles.len()],
+            domain_radius: 10.0 * extent.max(1e-9),
+            ws: Workspace::default(),
+            amort: Amortisation::default(),
+            ale_ref: Vec::new(),
+            times: StageTimes::default(),
+            c_long,
+            c_shear,
+        }
+    }
+
+    /// The ALE reference offsets of the current geometry (nothing when shifting is off).
+    fn init_ale_reference(&mut self, world: &World) {
+        if self.params.ale.shift > 0.0 {
+            let p = &world.particles;
+            ale::centroid_offsets_into(&self.geometry, self.neighbours.exact(), &p.position, &mut self.ale_ref);
+        }
     }
 
     /// Neighbours, exact geometry and exact volumes for the current positions (every sphere);
