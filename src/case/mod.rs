@@ -252,7 +252,7 @@ pub struct Numerics {
     /// matched (BENCHMARKS.md) \[1\].
     pub relaxation_step_factor: f64,
     /// Displacement, relative to the particle spacing, in [0, 1), that triggers re-evaluation of a
-    /// particle's interaction vectors; 0 = re-evaluate every step [0.002]. See BENCHMARKS.md for
+    /// particle's interaction vectors; 0 = re-evaluate every step [0.005]. See BENCHMARKS.md for
     /// the measured error against exact every-step geometry.
     pub geometry_tolerance: f64,
     /// ALE particle shifting: relative step per time step back towards each particle's

@@ -21,10 +21,12 @@ pub const DEFAULT_CURVATURE_CLIP: f64 = 1.0;
 
 /// Default geometry amortisation tolerance, shared by `numerics.geometry_tolerance` and
 /// [`SolverParams::geometry_tolerance`]: a sphere is re-evaluated once a neighbour moved by
-/// 0.002 Δx relative to it; on the quickstart impact contact time, peak force and restitution
-/// stay within 0.03 % of exact geometry every step at 1/80 of the cost (BENCHMARKS.md
-/// "Geometry amortisation").
-pub const DEFAULT_GEOMETRY_TOLERANCE: f64 = 0.002;
+/// 0.005 Δx relative to it. On the quickstart impact 0.002 kept contact time, peak force and
+/// restitution within 0.03 % of exact geometry every step, 0.01 within 0.24 % (BENCHMARKS.md
+/// "Geometry amortisation"); 0.005 against 0.002 moved a default-resolution impact by < 0.1 %
+/// and the coarse 3-seed erosion rate within its interval, with 2.7× fewer re-evaluations
+/// (BENCHMARKS.md "A looser amortisation tolerance").
+pub const DEFAULT_GEOMETRY_TOLERANCE: f64 = 0.005;
 
 /// Default ALE parameters (Lagrangian: no shift; threshold 0.02 Δx), shared by
 /// `numerics.ale_shift` / `numerics.ale_distortion` and [`SolverParams::ale`].
