@@ -150,12 +150,16 @@ fn a_checkpoint_without_its_geometry_history_resumes_from_fresh_geometry() {
     assert_eq!(sim.run().expect("resumed run"), RunOutcome::Completed);
     let (a, b) = (read_impacts_csv(&whole).expect("csv"), read_impacts_csv(&part).expect("csv"));
     assert_eq!(a.len(), b.len());
+    // The fresh geometry differs from the carried one by Γ of neighbourhoods that deformed by
+    // less than the tolerance (a fraction `tol` of the spacing), so the impacts may move by a
+    // relative O(tol): 0.2 % in F at the default 0.005 on this coarse target.
+    let tol = tiny_with_friction().numerics.geometry_tolerance;
     for (k, (x, y)) in a.iter().zip(&b).enumerate() {
         assert_eq!(x.cumulative_eroded_mass_kg, y.cumulative_eroded_mass_kg, "impact {k}: other removals");
         let rel = |u: f64, v: f64| (u - v).abs() / u.abs().max(1e-300);
-        assert!(rel(x.restitution, y.restitution) < 1e-3, "impact {k}: e {} against {}", y.restitution, x.restitution);
+        assert!(rel(x.restitution, y.restitution) < tol, "impact {k}: e {} against {}", y.restitution, x.restitution);
         assert!(
-            rel(x.max_normal_force_n, y.max_normal_force_n) < 1e-3,
+            rel(x.max_normal_force_n, y.max_normal_force_n) < tol,
             "impact {k}: F {} against {}",
             y.max_normal_force_n,
             x.max_normal_force_n
