@@ -85,18 +85,24 @@ fn tiny_with_friction() -> ResolvedCase {
     c
 }
 
-#[test]
-fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
-    let whole = scratch("whole");
+/// The tiny overlapping run whole in `DIR-whole`, and in `DIR-part` stopped after `fraction` of
+/// its steps: the folders and the stopped simulation.
+fn whole_and_stopped(name: &str, fraction: f64) -> (PathBuf, PathBuf, Simulation) {
+    let whole = scratch(&format!("{name}-whole"));
     let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &whole, false, -1).expect("prepare");
     assert_eq!(sim.run().expect("run"), RunOutcome::Completed);
     let steps = sim.state.world.steps;
-
-    let part = scratch("part");
+    let part = scratch(&format!("{name}-part"));
     let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, false, -1).expect("prepare");
-    // Stop after about two thirds of the steps: past the first impact's end, others in flight.
-    sim.max_steps = Some(2 * steps / 3);
+    sim.max_steps = Some((fraction * steps as f64) as u64);
     assert_eq!(sim.run().expect("run"), RunOutcome::Interrupted);
+    (whole, part, sim)
+}
+
+#[test]
+fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
+    // Stop after about two thirds of the steps: past the first impact's end, others in flight.
+    let (whole, part, sim) = whole_and_stopped("bitwise", 2.0 / 3.0);
     assert!(!sim.state.impacts.is_empty() && !sim.state.in_flight.is_empty(), "not stopped between impacts");
     // The checkpoint carries the geometry history, so the resume starts at the stop itself.
     let stopped_at = sim.state.world.steps;
@@ -125,15 +131,7 @@ fn an_overlapping_run_stopped_with_spheres_in_flight_resumes_bitwise() {
 /// and results within the amortisation's tolerance of it.
 #[test]
 fn a_checkpoint_without_its_geometry_history_resumes_from_fresh_geometry() {
-    let whole = scratch("whole-nohist");
-    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &whole, false, -1).expect("prepare");
-    assert_eq!(sim.run().expect("run"), RunOutcome::Completed);
-    let steps = sim.state.world.steps;
-
-    let part = scratch("part-nohist");
-    let mut sim = fvpm::run::prepare(tiny_with_friction(), "overlap", None, &part, false, -1).expect("prepare");
-    sim.max_steps = Some(steps / 2);
-    assert_eq!(sim.run().expect("run"), RunOutcome::Interrupted);
+    let (whole, part, _) = whole_and_stopped("nohist", 0.5);
     let ck = part.join("checkpoint.h5");
     let (particles, json) = read_checkpoint(&ck).expect("checkpoint");
     write_checkpoint(&ck, &particles, &json, None).expect("stripped checkpoint");
