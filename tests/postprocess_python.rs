@@ -459,3 +459,36 @@ print("frames", len(ts), "points", info.GetNumberOfPoints(), "arrays", ",".join(
     check_png(&dir.join("paraview.png"), 5_000);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `scripts/strip-geometry-history` on a real run's checkpoint: the particles and the state are
+/// bitwise those of the original, the geometry history is gone, and `--resume` from the stripped
+/// file continues (evaluating the geometry afresh, which it says).
+#[test]
+fn stripping_the_geometry_history_keeps_a_checkpoint_that_resumes() {
+    let Some(py) = python() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tiny_run("strip-history");
+    let ck = dir.join("checkpoint.h5");
+    assert!(fvpm::io::checkpoint::read_checkpoint_geometry(&ck).unwrap().is_some(), "the run wrote no history");
+    let (before, json_before) = fvpm::io::checkpoint::read_checkpoint(&ck).unwrap();
+    let out =
+        Command::new(root.join("scripts/strip-geometry-history")).env("FVPM_PYTHON", &py).arg(&ck).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (after, json_after) = fvpm::io::checkpoint::read_checkpoint(&ck).unwrap();
+    assert_eq!(json_after, json_before);
+    let bits = |p: &Particles| {
+        p.position.iter().chain(&p.velocity).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&after), bits(&before));
+    assert_eq!(after.volume, before.volume);
+    assert!(fvpm::io::checkpoint::read_checkpoint_geometry(&ck).unwrap().is_none());
+    let out = Command::new(env!("CARGO_BIN_EXE_fvpm"))
+        .current_dir(root)
+        .args(["run", "cases/tests/tiny-2impacts.toml", "--threads", "1", "--impacts", "3", "--resume", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("no geometry history"), "no warning about the missing history:\n{err}");
+}
