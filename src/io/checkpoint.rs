@@ -468,17 +468,7 @@ mod tests {
             arcs: vec![7, 0, 12],
             ale_ref: Vec::new(),
         };
-        let r = GeometryStateRef {
-            ptr: &st.ptr,
-            index: &st.index,
-            gamma_on: &st.gamma_on,
-            rel_ref: &st.rel_ref,
-            boundary_vector: &st.boundary_vector,
-            boundary_area: &st.boundary_area,
-            arcs: &st.arcs,
-            ale_ref: &st.ale_ref,
-        };
-        write_checkpoint(&path, &random_particles(3, 2), "{}", Some(r)).unwrap();
+        write_checkpoint(&path, &random_particles(3, 2), "{}", Some(st.as_ref())).unwrap();
         let back = read_checkpoint_geometry(&path).unwrap().expect("a geometry group");
         assert_eq!(back, st);
         let bits =

@@ -75,6 +75,22 @@ pub struct GeometryState {
     pub ale_ref: Vec<Vec3>,
 }
 
+impl GeometryState {
+    /// The same history, borrowed (what [`crate::io::checkpoint::write_checkpoint`] takes).
+    pub fn as_ref(&self) -> GeometryStateRef<'_> {
+        GeometryStateRef {
+            ptr: &self.ptr,
+            index: &self.index,
+            gamma_on: &self.gamma_on,
+            rel_ref: &self.rel_ref,
+            boundary_vector: &self.boundary_vector,
+            boundary_area: &self.boundary_area,
+            arcs: &self.arcs,
+            ale_ref: &self.ale_ref,
+        }
+    }
+}
+
 /// [`GeometryState`] borrowed from a running solver (for writing a checkpoint).
 #[derive(Clone, Copy, Debug)]
 pub struct GeometryStateRef<'a> {
@@ -211,7 +227,6 @@ impl Solver {
             && st.arcs.len() == n
             && ale_ok;
         if !fits {
-            self.neighbours.invalidate();
             return false;
         }
         let g = &mut self.geometry;
@@ -301,12 +316,6 @@ impl Solver {
     /// Sphere evaluations done and offered so far (the amortisation counters).
     pub fn geometry_evaluation_counts(&self) -> (u64, u64) {
         (self.amort.evaluated, self.amort.offered)
-    }
-
-    /// Restores the amortisation counters (a solver rebuilt mid-run keeps the run's totals).
-    pub fn set_geometry_evaluation_counts(&mut self, evaluated: u64, offered: u64) {
-        self.amort.evaluated = evaluated;
-        self.amort.offered = offered;
     }
 
     /// Geometry update of a step of size `dt` (amortised when `geometry_tolerance > 0`).
