@@ -295,3 +295,45 @@ fn a_run_resumed_with_changed_settings_keeps_the_case_its_impacts_ran_with() {
     assert_eq!(read(&case_dir.join(fvpm::run::setup::PREVIOUS_CASE_FILE)), before);
     assert!(read(&case_dir.join("case.toml")).contains("cfl = 0.2"));
 }
+
+#[test]
+fn named_cases_run_alone_with_the_full_sweeps_results_and_an_unknown_name_is_bad_input() {
+    let (sweep_path, out_ref) = reference();
+    let sweep = load_sweep(sweep_path).unwrap();
+    let dir = scratch("named-cases");
+    let out = dir.join("out");
+    // The last case and the second, named out of order: both run, in the sweep's order.
+    let (last, second) = (&sweep.cases[3].name, &sweep.cases[1].name);
+    let code = fvpm::cli::main_with_args(
+        [
+            "fvpm",
+            "sweep",
+            &sweep_path.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+            "--case",
+            last,
+            "--case",
+            second,
+        ]
+        .map(str::to_owned),
+    );
+    assert_eq!(code, ExitCode::SUCCESS);
+    for (k, sc) in sweep.cases.iter().enumerate() {
+        let ran = out.join(&sc.name).join("impacts.csv");
+        if k == 1 || k == 3 {
+            assert_eq!(read(&ran), read(&out_ref.join(&sc.name).join("impacts.csv")), "{}", sc.name);
+        } else {
+            assert!(!out.join(&sc.name).exists(), "{} ran without being named", sc.name);
+        }
+    }
+    let csv = read(&out.join("sweep.csv"));
+    let status: Vec<&str> = csv.lines().skip(1).map(|l| l.rsplit(',').next().unwrap()).collect();
+    assert_eq!(status, ["pending", "completed", "pending", "completed"], "{csv}");
+
+    let bad = fvpm::cli::main_with_args(
+        ["fvpm", "sweep", &sweep_path.display().to_string(), "--out", &out.display().to_string(), "--case", "no-such"]
+            .map(str::to_owned),
+    );
+    assert_eq!(bad, ExitCode::from(2));
+}

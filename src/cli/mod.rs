@@ -149,7 +149,7 @@ pub struct CheckArgs {
     pub json: bool,
 }
 
-/// `fvpm sweep SWEEP.toml [--out DIR] [--jobs N]`.
+/// `fvpm sweep SWEEP.toml [--out DIR] [--jobs N] [--threads N] [--first N] [--case NAME]…`.
 #[derive(Debug, Clone, PartialEq, Args)]
 pub struct SweepArgs {
     /// Sweep file (a base case plus the axes to vary).
@@ -167,6 +167,11 @@ pub struct SweepArgs {
     /// without it to go on with them).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub first: Option<u32>,
+    /// Run only the case named NAME (its folder name under DIR; repeat for several). The others
+    /// are left as they are, so two processes can share one sweep folder when they name
+    /// different cases.
+    #[arg(long = "case", value_name = "NAME")]
+    pub cases: Vec<String>,
 }
 
 impl SweepArgs {

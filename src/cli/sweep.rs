@@ -1,11 +1,11 @@
-//! `fvpm sweep SWEEP.toml [--out DIR] [--jobs N] [--threads N] [--first N]`: runs a parameter study, one run folder per case
+//! `fvpm sweep SWEEP.toml [--out DIR] [--jobs N] [--threads N] [--first N] [--case NAME]…`: runs a parameter study, one run folder per case
 //! plus `DIR/sweep.csv` (see [`crate::run::sweep_runner`]). Built with the `mpi` feature and
 //! started by `mpirun -n R`, the cases are spread over the R processes ([`super::mpi`]).
 #![deny(clippy::unwrap_used, clippy::expect_used)]
 
 use super::SweepArgs;
 use crate::case::sweep::{load_sweep, Sweep};
-use crate::error::FvpmError;
+use crate::error::{FvpmError, InputError};
 use crate::run::sweep_runner::{run_sweep, SweepOptions, SweepReport};
 
 /// Runs `fvpm sweep`: the sweep file and every expanded case are validated first (exit 2 on bad
@@ -27,6 +27,7 @@ pub(crate) fn sweep_command(args: &SweepArgs, verbosity: i8) -> Result<(), FvpmE
     opts.verbosity = verbosity;
     opts.threads = args.threads.map(|t| t as usize);
     opts.first = args.first.map(|f| f as usize);
+    opts.only = selected_cases(&sweep, &args.sweep, &args.cases)?;
     #[cfg(feature = "mpi")]
     {
         (opts.rank, opts.size) = (world.rank(), world.size());
@@ -38,6 +39,29 @@ pub(crate) fn sweep_command(args: &SweepArgs, verbosity: i8) -> Result<(), FvpmE
         return finish_distributed(&world, &sweep, &opts, result);
     }
     report(&sweep, &result?)
+}
+
+/// The indices of the cases named by `--case` (`None` without it: all); a name that is not a
+/// case of the sweep is bad input, naming the sweep file and the cases it has.
+fn selected_cases(sweep: &Sweep, file: &std::path::Path, names: &[String]) -> Result<Option<Vec<usize>>, FvpmError> {
+    if names.is_empty() {
+        return Ok(None);
+    }
+    let mut picked = Vec::with_capacity(names.len());
+    for name in names {
+        let Some(k) = sweep.cases.iter().position(|c| &c.name == name) else {
+            let known: Vec<&str> = sweep.cases.iter().map(|c| c.name.as_str()).collect();
+            return Err(FvpmError::Input(InputError::new(
+                file.display().to_string(),
+                "--case",
+                format!("'{name}' is not a case of this sweep (its cases: {})", known.join("; ")),
+            )));
+        };
+        picked.push(k);
+    }
+    picked.sort_unstable();
+    picked.dedup();
+    Ok(Some(picked))
 }
 
 /// Exit status and last message of a sweep from its (combined) report.

@@ -260,6 +260,19 @@ pub fn contact_params(case: &ResolvedCase, mat: &Material) -> ContactParams {
 /// with a changed case.
 pub const PREVIOUS_CASE_FILE: &str = "case.previous.toml";
 
+/// Moves an existing `case.previous.toml` of `out_dir` to the first free
+/// `case.previous.N.toml` (N = 2, 3, …), so the next change of settings does not overwrite it;
+/// best effort (a failure leaves it where it is, to be overwritten).
+pub fn keep_older_previous_case(out_dir: &Path) {
+    let current = out_dir.join(PREVIOUS_CASE_FILE);
+    if !current.is_file() {
+        return;
+    }
+    if let Some(free) = (2..).map(|n| out_dir.join(format!("case.previous.{n}.toml"))).find(|p| !p.exists()) {
+        let _ = std::fs::rename(&current, free);
+    }
+}
+
 /// The dotted keys whose values differ between two resolved case files (`old → new`), sorted
 /// by key, leaving out `numerics.threads` (results do not depend on it);
 /// unparsable text gives no keys.
@@ -375,6 +388,9 @@ pub fn prepare(
             let changed = changed_keys(&before, &text);
             if !changed.is_empty() {
                 let kept = out_dir.join(PREVIOUS_CASE_FILE);
+                // An earlier change's record is not overwritten: it moves to the first free
+                // `case.previous.N.toml` (N ≥ 2), so every set of settings the impacts ran with stays.
+                keep_older_previous_case(out_dir);
                 let where_kept = match std::fs::rename(&case_file, &kept) {
                     Ok(()) => format!("kept in {}", kept.display()),
                     Err(e) => format!("which could not be kept ({e})"),
@@ -444,8 +460,9 @@ fn check_checkpoint_matches_case(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
-    use super::changed_keys;
+    use super::{changed_keys, keep_older_previous_case, PREVIOUS_CASE_FILE};
 
     #[test]
     fn changed_keys_names_each_differing_dotted_key_with_both_values() {
@@ -457,5 +474,23 @@ mod tests {
         );
         assert!(changed_keys(new, new).is_empty());
         assert!(changed_keys("not = [toml", new).is_empty());
+    }
+
+    #[test]
+    fn an_earlier_previous_case_is_kept_under_the_first_free_number() {
+        let dir = std::env::temp_dir().join(format!("fvpm-previous-case-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        keep_older_previous_case(&dir); // nothing to keep: nothing happens
+        assert!(std::fs::read_dir(&dir).unwrap().next().is_none());
+        for text in ["first", "second", "third"] {
+            keep_older_previous_case(&dir);
+            std::fs::write(dir.join(PREVIOUS_CASE_FILE), text).unwrap();
+        }
+        let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+        assert_eq!(read("case.previous.2.toml"), "first");
+        assert_eq!(read("case.previous.3.toml"), "second");
+        assert_eq!(read(PREVIOUS_CASE_FILE), "third");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

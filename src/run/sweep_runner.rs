@@ -113,6 +113,9 @@ pub struct SweepOptions {
     /// Run only the cases with index below this (the first cases in the sweep's order, e.g. the
     /// priority points of a study); the others stay `pending` in `sweep.csv`. `None`: all.
     pub first: Option<usize>,
+    /// Run only the cases with these indices (`fvpm sweep --case`); the others are left as
+    /// they are. `None`: all (within `first`).
+    pub only: Option<Vec<usize>>,
     /// Solver threads in all, shared by the jobs (overrides the cases' `numerics.threads`;
     /// `None` keeps them). Results do not depend on it.
     pub threads: Option<usize>,
@@ -131,6 +134,7 @@ impl SweepOptions {
             writes_table: true,
             max_steps_per_case: None,
             first: None,
+            only: None,
             threads: None,
         }
     }
@@ -244,7 +248,8 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
     let n = sweep.cases.len();
     let csv_path = opts.out_dir.join(SWEEP_CSV);
     let first = opts.first.unwrap_or(n).min(n);
-    let mine: Vec<usize> = assign_cases(n, opts.rank, opts.size).into_iter().filter(|&k| k < first).collect();
+    let selected = |k: usize| k < first && opts.only.as_ref().is_none_or(|only| only.contains(&k));
+    let mine: Vec<usize> = assign_cases(n, opts.rank, opts.size).into_iter().filter(|&k| selected(k)).collect();
 
     let mut outcomes = vec![CaseOutcome::NotRun; n];
     let mut todo: Vec<(usize, StartMode)> = Vec::new();
