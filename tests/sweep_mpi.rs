@@ -176,10 +176,12 @@ fn jobs_and_ranks_give_the_same_table_and_resume_skips_finished_cases() {
 #[test]
 fn an_mpi_sweep_stopped_by_sigterm_resumes_to_the_same_table() {
     let dir = scratch("sigterm");
-    // Eight impacts per case: long enough (seconds per case) to stop in the middle.
-    let text = TINY.replacen("impacts = 1\n", "impacts = 8\n", 1);
+    // Forty impacts per case: long enough (seconds per case) to stop in the middle even on a
+    // loaded machine, where mpirun forwards SIGTERM late (eight, under a second per case, let
+    // every case finish before the signal arrived).
+    let text = TINY.replacen("impacts = 1\n", "impacts = 40\n", 1);
     assert_ne!(text, TINY);
-    let sweep = write(&dir, "eight.toml", &text);
+    let sweep = write(&dir, "forty.toml", &text);
     let reference = dir.join("reference");
     assert_success("reference", &sweep_alone(&sweep, &reference, 2));
 
