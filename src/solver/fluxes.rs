@@ -43,6 +43,7 @@
 //! mirror slot); pass B sums each row's slots in CSR order. The same float is added and subtracted, so momentum
 //! is conserved to round-off and results do not depend on the thread count.
 
+use super::pair_lanes::{pack, Lanes, Record};
 use crate::geometry::Geometry;
 use crate::math::{Mat3, SymTensor3, Vec3};
 use crate::neighbours::NeighbourCsr;
@@ -157,15 +158,62 @@ fn limited(raw: f64, rec: f64) -> f64 {
     }
 }
 
+/// Force `Fᵢⱼ` (N) of the pair in slot `s = (i, j)` with `j > i`, and the power of its
+/// non-adjoint parts `[−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W) (the module docs' formula);
+/// `s_corr[i] = sᵢ Mᵢ⁻ᵀ`. [`super::pair_lanes`] evaluates four pairs at once with the same
+/// operations in the same order, bitwise equal to this.
+#[inline]
+pub(super) fn pair_scalar(
+    inp: &FluxInput<'_>,
+    geom: &Geometry,
+    s_corr: &[Mat3],
+    i: usize,
+    j: usize,
+    s: usize,
+) -> (Vec3, [f64; 2]) {
+    let g_ij = geom.gamma_in[s];
+    let g_ji = geom.gamma_on[s];
+    let b = g_ij - g_ji;
+    let bn = b.norm();
+    let mut f = (s_corr[i] + s_corr[j]) * b * 0.5 - (g_ij * inp.p[i] - g_ji * inp.p[j]);
+    let du_raw = inp.u[j] - inp.u[i];
+    let mut power = [0.0; 2];
+    let interior = geom.boundary_area[i] == 0.0 && geom.boundary_area[j] == 0.0;
+    if let Some(gs) = inp.stress_grad.filter(|_| interior) {
+        let fr = curvature_force(inp, gs, i, j, &b);
+        f += fr;
+        power[1] = -fr.dot(&du_raw);
+    }
+    if bn > 0.0 {
+        let nrm = b / bn;
+        let du = if inp.reconstruct {
+            let rec = du_raw - (inp.l[i] + inp.l[j]) * (inp.x[j] - inp.x[i]) * 0.5;
+            Vec3::new(limited(du_raw.x, rec.x), limited(du_raw.y, rec.y), limited(du_raw.z, rec.z))
+        } else {
+            du_raw
+        };
+        let rho = 0.5 * (inp.rho[i] + inp.rho[j]);
+        let dun = du.dot(&nrm);
+        let fd = (nrm * (dun * inp.c_long) + (du - nrm * dun) * inp.c_shear) * (0.5 * bn * rho);
+        f += fd;
+        // Work done by the dissipative force per unit time: Fd·uᵢ − Fd·uⱼ.
+        power[0] = -fd.dot(&du_raw);
+    }
+    (f, power)
+}
+
 /// Pass A: pair force and the power of its non-adjoint parts for every slot whose neighbour
 /// index is larger: `pair_power[s] = [−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W); the other
 /// slots get zero power, so `Σ_s pair_power[s]` is the power of every pair once. `s_corr` is
-/// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair).
-pub fn pair_forces_into(
+/// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair). The pairs of a
+/// row go four at a time through [`super::pair_lanes`] (bitwise [`pair_scalar`]), the rest
+/// one by one.
+pub(super) fn pair_forces_into(
     inp: &FluxInput<'_>,
     geom: &Geometry,
     nb: &NeighbourCsr,
     s_corr: &mut Vec<Mat3>,
+    records: &mut Vec<Record>,
     pair_force: &mut Vec<Vec3>,
     pair_power: &mut Vec<[f64; 2]>,
 ) {
@@ -174,59 +222,36 @@ pub fn pair_forces_into(
     s_corr.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, m)| {
         *m = inp.s[i].to_matrix() * inp.minv[i].transpose();
     });
-    let s_corr = &*s_corr;
+    pair_forces_with(Lanes::detect(), inp, geom, nb, s_corr, records, pair_force, pair_power);
+}
+
+/// [`pair_forces_into`] with the given kind of lanes (every kind gives the same bits).
+#[allow(clippy::too_many_arguments)]
+fn pair_forces_with(
+    lanes: Lanes,
+    inp: &FluxInput<'_>,
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    s_corr: &[Mat3],
+    records: &mut Vec<Record>,
+    pair_force: &mut Vec<Vec3>,
+    pair_power: &mut Vec<[f64; 2]>,
+) {
+    let n = inp.x.len();
+    if lanes.uses_records() {
+        records.resize(n, Record::default());
+        let area = &geom.boundary_area;
+        records.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, r)| *r = pack(inp, s_corr, area, i));
+    }
+    let records = &*records;
     pair_force.resize(nb.index.len(), Vec3::zeros());
     pair_power.resize(nb.index.len(), [0.0; 2]);
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
     (0..n).into_par_iter().with_min_len(64).for_each(|i| {
-        let si = s_corr[i];
-        for s in nb.range(i) {
-            let j = nb.index[s] as usize;
-            if j < i {
-                // The pair is booked in j's row; a lower slot must not keep the power of
-                // another pair from before the neighbour list was rewritten.
-                // SAFETY: slot s belongs to particle i's row only.
-                unsafe { pp.write(s, [0.0; 2]) };
-                continue;
-            }
-            let g_ij = geom.gamma_in[s];
-            let g_ji = geom.gamma_on[s];
-            let b = g_ij - g_ji;
-            let bn = b.norm();
-            let sj = s_corr[j];
-            let mut f = (si + sj) * b * 0.5 - (g_ij * inp.p[i] - g_ji * inp.p[j]);
-            let du_raw = inp.u[j] - inp.u[i];
-            let mut power = [0.0; 2];
-            let interior = geom.boundary_area[i] == 0.0 && geom.boundary_area[j] == 0.0;
-            if let Some(gs) = inp.stress_grad.filter(|_| interior) {
-                let fr = curvature_force(inp, gs, i, j, &b);
-                f += fr;
-                power[1] = -fr.dot(&du_raw);
-            }
-            if bn > 0.0 {
-                let nrm = b / bn;
-                let du = if inp.reconstruct {
-                    let rec = du_raw - (inp.l[i] + inp.l[j]) * (inp.x[j] - inp.x[i]) * 0.5;
-                    Vec3::new(limited(du_raw.x, rec.x), limited(du_raw.y, rec.y), limited(du_raw.z, rec.z))
-                } else {
-                    du_raw
-                };
-                let rho = 0.5 * (inp.rho[i] + inp.rho[j]);
-                let dun = du.dot(&nrm);
-                let fd = (nrm * (dun * inp.c_long) + (du - nrm * dun) * inp.c_shear) * (0.5 * bn * rho);
-                f += fd;
-                // Work done by the dissipative force per unit time: Fd·uᵢ − Fd·uⱼ.
-                power[0] = -fd.dot(&du_raw);
-            }
-            // SAFETY: slot s belongs to particle i's row only, and its mirror (j's lower slot)
-            // is written by this pair alone (row j skips its lower slots).
-            unsafe {
-                pf.write(s, f);
-                pf.write(nb.mirror[s] as usize, -f);
-                pp.write(s, power);
-            }
-        }
+        // SAFETY: row i writes only its own slots, and the mirrors of its upper slots, which
+        // are lower slots of other rows that those rows skip (below and in `row`).
+        unsafe { lanes.row(inp, geom, nb, s_corr, i, &pf, &pp, records) };
     });
 }
 
@@ -249,6 +274,7 @@ pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec
 pub struct FluxScratch {
     pub(super) stress_grad: Vec<StressGradient>,
     pub(super) s_corr: Vec<Mat3>,
+    pub(super) records: Vec<Record>,
     pub(super) pair_force: Vec<Vec3>,
     pub(super) pair_power: Vec<[f64; 2]>,
 }
@@ -298,7 +324,15 @@ pub fn internal_forces_into(
         stress_grad: if kap > 0.0 { Some(&scratch.stress_grad) } else { None },
         curvature_clip: kap,
     };
-    pair_forces_into(&inp, geom, nb, &mut scratch.s_corr, &mut scratch.pair_force, &mut scratch.pair_power);
+    pair_forces_into(
+        &inp,
+        geom,
+        nb,
+        &mut scratch.s_corr,
+        &mut scratch.records,
+        &mut scratch.pair_force,
+        &mut scratch.pair_power,
+    );
     force.resize(p.len(), Vec3::zeros());
     gather_forces_into(nb, &scratch.pair_force, force);
     let pw = &scratch.pair_power;
@@ -306,8 +340,101 @@ pub fn internal_forces_into(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Pass A's pair forces and powers with every kind of lanes this CPU runs equal the
+    /// one-pair-at-a-time kernel's bit for bit: random fields on a 23-particle graph with rows
+    /// of every length mod 4, zero β (coincident Γ) in some slots, free-surface particles,
+    /// signed zeros and exact zeros in the fields, with and without the reconstruction and
+    /// the curvature correction.
+    #[test]
+    fn pair_forces_in_lanes_equal_the_scalar_kernel_bitwise() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let n: usize = 23;
+        let mut v = |scale: f64| {
+            let r: f64 = rng.random_range(-1.0..1.0);
+            match rng.random_range(0..10) {
+                0 => 0.0,
+                1 => -0.0,
+                _ => r * scale,
+            }
+        };
+        let mut vec3 = |scale: f64| Vec3::new(v(scale), v(scale), v(scale));
+        let x: Vec<Vec3> = (0..n).map(|_| vec3(1e-5)).collect();
+        let u: Vec<Vec3> = (0..n).map(|_| vec3(50.0)).collect();
+        let mut rng2 = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+        let mut w = |scale: f64| rng2.random_range(-1.0..1.0) * scale;
+        let rho: Vec<f64> = (0..n).map(|_| 4400.0 + w(100.0)).collect();
+        let p: Vec<f64> = (0..n).map(|k| if k % 5 == 0 { 0.0 } else { w(1e9) }).collect();
+        let s: Vec<SymTensor3> = (0..n).map(|_| SymTensor3([w(1e8), w(1e8), w(1e8), w(1e8), -0.0, w(1e8)])).collect();
+        let mat =
+            |w: &mut dyn FnMut(f64) -> f64, d: f64, o: f64| Mat3::from_fn(|r, c| if r == c { d + w(o) } else { w(o) });
+        let l: Vec<Mat3> = (0..n).map(|_| mat(&mut w, 0.0, 1e5)).collect();
+        let minv: Vec<Mat3> = (0..n).map(|_| mat(&mut w, 1.0, 0.1)).collect();
+        let grads: Vec<StressGradient> =
+            (0..n).map(|_| std::array::from_fn(|_| Vec3::new(w(1e13), w(1e13), w(1e13)))).collect();
+        // Row i holds the particles whose index differs by a number not divisible by 3 or 7, so
+        // the rows' upper parts have every length mod 4.
+        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
+        for i in 0..n {
+            for j in 0..n {
+                let d = i.abs_diff(j);
+                if d != 0 && d % 3 != 0 && d % 7 != 0 {
+                    nb.index.push(j as u32);
+                }
+            }
+            nb.ptr.push(nb.index.len() as u32);
+        }
+        nb.compute_mirror();
+        let mut geom = Geometry::default();
+        geom.gamma_on = (0..nb.index.len()).map(|k| if k % 11 == 0 { Vec3::zeros() } else { vec3(1e-10) }).collect();
+        geom.gamma_in = (0..nb.index.len()).map(|k| geom.gamma_on[nb.mirror[k] as usize]).collect();
+        // β = 0 where Γᵢⱼ = Γⱼᵢ: copy a slot's value onto its mirror.
+        for k in (0..nb.index.len()).step_by(13) {
+            let m = nb.mirror[k] as usize;
+            geom.gamma_on[m] = geom.gamma_on[k];
+            geom.gamma_in[k] = geom.gamma_on[m];
+            geom.gamma_in[m] = geom.gamma_on[k];
+        }
+        geom.boundary_area = (0..n).map(|k| if k % 4 == 1 { 1e-11 } else { 0.0 }).collect();
+        let s_corr: Vec<Mat3> = (0..n).map(|i| s[i].to_matrix() * minv[i].transpose()).collect();
+        let kinds: Vec<Lanes> = [Lanes::Scalar, Lanes::detect()].into_iter().collect();
+        for (reconstruct, with_grad) in [(true, true), (false, true), (true, false)] {
+            let inp = FluxInput {
+                x: &x,
+                u: &u,
+                rho: &rho,
+                p: &p,
+                s: &s,
+                l: &l,
+                minv: &minv,
+                c_long: 6100.0,
+                c_shear: 3100.0,
+                reconstruct,
+                stress_grad: with_grad.then_some(&grads[..]),
+                curvature_clip: 1.0,
+            };
+            let run = |lanes: Lanes| {
+                let (mut rec, mut f, mut pw) = (Vec::new(), Vec::new(), Vec::new());
+                pair_forces_with(lanes, &inp, &geom, &nb, &s_corr, &mut rec, &mut f, &mut pw);
+                let bits: Vec<u64> = f
+                    .iter()
+                    .flat_map(|v| [v.x, v.y, v.z])
+                    .chain(pw.iter().flatten().copied())
+                    .map(f64::to_bits)
+                    .collect();
+                bits
+            };
+            let reference = run(Lanes::Scalar);
+            assert!(reference.iter().any(|&b| b != 0), "nothing computed");
+            for &kind in &kinds {
+                assert_eq!(run(kind), reference, "{kind:?}, reconstruct {reconstruct}, gradients {with_grad}");
+            }
+        }
+    }
 
     #[test]
     fn curvature_correction_vanishes_for_linear_fields_and_is_quarter_curvature_for_quadratics() {

@@ -28,6 +28,7 @@ mod geometry_refresh;
 mod integrator;
 pub mod kinematics;
 mod outcome;
+mod pair_lanes;
 mod params;
 pub mod removal;
 mod state;
