@@ -337,3 +337,64 @@ fn named_cases_run_alone_with_the_full_sweeps_results_and_an_unknown_name_is_bad
     );
     assert_eq!(bad, ExitCode::from(2));
 }
+
+/// A completed case that ended not steady continues from its final checkpoint when the sweep
+/// raises `erodent.impacts` and nothing else: its `impacts.csv` then equals that of a run with
+/// the larger budget from the start (sequential impacts), and the old case is kept as
+/// `case.previous.toml`. A case with another key changed, and a steady one, are kept as they are.
+#[test]
+fn a_completed_run_that_is_not_steady_continues_when_its_budget_is_raised() {
+    let dir = scratch("extend");
+    let one = TINY.replacen(
+        "[[axis]]\nkey = \"erodent.angle_deg\"\nvalues = [45, 90]",
+        "[[axis]]\nkey = \"erodent.angle_deg\"\nvalues = [90]",
+        1,
+    );
+    assert_ne!(one, TINY);
+    let short = sweep_file(&dir, &one);
+    let out = dir.join("out");
+    assert_eq!(fvpm_sweep(&short, &out, 1), ExitCode::SUCCESS);
+    let sweep = load_sweep(&short).unwrap();
+    let names: Vec<PathBuf> = sweep.cases.iter().map(|c| out.join(&c.name)).collect();
+    for d in &names {
+        let s = read_summary(d).unwrap();
+        assert_eq!((s.status, s.steady, s.n_impacts), (RunStatus::Completed, false, 1), "{}", d.display());
+    }
+    let first_rows = read(&names[0].join("impacts.csv"));
+
+    // The same sweep with two impacts: both cases continue.
+    let two = one.replacen("impacts = 1\n", "impacts = 2\n", 1);
+    let longer = dir.join("longer.toml");
+    std::fs::write(&longer, &two).unwrap();
+    assert_eq!(fvpm_sweep(&longer, &out, 1), ExitCode::SUCCESS);
+    let fresh = dir.join("fresh");
+    assert_eq!(fvpm_sweep(&longer, &fresh, 1), ExitCode::SUCCESS);
+    for (d, sc) in names.iter().zip(&sweep.cases) {
+        let s = read_summary(d).unwrap();
+        assert_eq!((s.status, s.n_impacts), (RunStatus::Completed, 2), "{}", d.display());
+        assert_eq!(read(&d.join("impacts.csv")), read(&fresh.join(&sc.name).join("impacts.csv")), "{}", sc.name);
+        assert!(read(&d.join("case.previous.toml")).contains("impacts = 1\n"), "{}", d.display());
+    }
+    assert!(read(&names[0].join("impacts.csv")).starts_with(&first_rows));
+
+    // Another key changed as well (the seed): kept as it is.
+    let before = mtime(&names[0].join("summary.json"));
+    let other = two.replacen("impacts = 2\n", "impacts = 3\nseed = 2\n", 1).replacen("seed = 1\n", "", 1);
+    let changed = dir.join("changed.toml");
+    std::fs::write(&changed, &other).unwrap();
+    assert_eq!(fvpm_sweep(&changed, &out, 1), ExitCode::SUCCESS);
+    assert_eq!(mtime(&names[0].join("summary.json")), before, "a case with another key changed ran again");
+    assert_eq!(read_summary(&names[0]).unwrap().n_impacts, 2);
+
+    // A steady one (its summary says so) is never continued.
+    let summary = names[1].join("summary.json");
+    let text = read(&summary);
+    assert!(text.contains("\"steady\": false"));
+    std::fs::write(&summary, text.replacen("\"steady\": false", "\"steady\": true", 1)).unwrap();
+    let three = two.replacen("impacts = 2\n", "impacts = 3\n", 1);
+    let more = dir.join("more.toml");
+    std::fs::write(&more, &three).unwrap();
+    assert_eq!(fvpm_sweep(&more, &out, 1), ExitCode::SUCCESS);
+    assert_eq!(read_summary(&names[1]).unwrap().n_impacts, 2, "a steady case was continued");
+    assert_eq!(read_summary(&names[0]).unwrap().n_impacts, 3, "the not-steady case was not continued");
+}

@@ -24,8 +24,10 @@
 //! # Resuming
 //!
 //! Running a sweep again into the same folder continues it ([`start_mode`]): a case whose
-//! `summary.json` says `completed` is skipped (its figures go to `sweep.csv` as they are); a case
-//! that is `running` (interrupted or killed) and has a `checkpoint.h5` resumes from it; any
+//! `summary.json` says `completed` is skipped (its figures go to `sweep.csv` as they are), unless
+//! it ended *not steady* and the sweep now gives it a larger `erodent.impacts` and nothing else
+//! changed ([`StartMode::Extend`]: it continues from its final checkpoint to the new budget); a
+//! case that is `running` (interrupted or killed) and has a `checkpoint.h5` resumes from it; any
 //! other case (no folder, no summary, no checkpoint, or `failed`, whose last checkpoint may hold
 //! the state that blew up) starts fresh. A checkpoint that cannot be resumed (corrupt, another
 //! format) is reported and the case starts fresh. A case that fails is recorded with status
@@ -149,15 +151,52 @@ pub enum StartMode {
     Resume,
     /// Anything else: a new run (overwrites what the folder holds).
     Fresh,
+    /// `summary.json` says `completed` after `ran` impacts, not steady, the sweep's case is the
+    /// recorded one with a larger impact budget, and `checkpoint.h5` exists: continue from it.
+    /// (With overlapping impacts the continued run launches its first new sphere once the
+    /// old budget's last one has left, so it is not bitwise the run with the larger budget
+    /// from the start; with sequential impacts it is.)
+    Extend {
+        /// Impacts of the completed run.
+        ran: usize,
+    },
 }
 
-/// What a case folder calls for (see the module docs, "Resuming").
+/// What a case folder calls for, without knowing the sweep's case (no [`StartMode::Extend`]):
+/// see the module docs, "Resuming".
 pub fn start_mode(case_dir: &Path) -> StartMode {
     match read_summary(case_dir) {
         Ok(s) if s.status == RunStatus::Completed => StartMode::Skip,
         Ok(s) if s.status == RunStatus::Running && case_dir.join("checkpoint.h5").is_file() => StartMode::Resume,
         _ => StartMode::Fresh,
     }
+}
+
+/// What the folder of sweep case `sc` calls for: [`start_mode`], and [`StartMode::Extend`] for a
+/// completed run that ended not steady when only its impact budget was raised.
+pub fn start_mode_for(case_dir: &Path, sc: &SweepCase) -> StartMode {
+    let mode = start_mode(case_dir);
+    if mode != StartMode::Skip {
+        return mode;
+    }
+    match read_summary(case_dir) {
+        Ok(s) if !s.steady && case_dir.join("checkpoint.h5").is_file() && budget_raised(case_dir, sc) => {
+            StartMode::Extend { ran: s.n_impacts }
+        }
+        _ => StartMode::Skip,
+    }
+}
+
+/// Whether the folder's `case.toml` is `sc`'s case with a smaller `erodent.impacts` and nothing
+/// else different (the thread count aside).
+fn budget_raised(case_dir: &Path, sc: &SweepCase) -> bool {
+    let Ok(mut ran) = crate::case::load_case(&case_dir.join("case.toml")) else { return false };
+    let mut want = sc.case.clone();
+    let (old, new) = (ran.erodent.impacts, want.erodent.impacts);
+    ran.numerics.threads = 0;
+    want.numerics.threads = 0;
+    ran.erodent.impacts = new;
+    new > old && ran == want
 }
 
 /// What happened to one case in this invocation.
@@ -254,7 +293,7 @@ pub fn run_sweep(sweep: &Sweep, opts: &SweepOptions) -> Result<SweepReport, Fvpm
     let mut outcomes = vec![CaseOutcome::NotRun; n];
     let mut todo: Vec<(usize, StartMode)> = Vec::new();
     for &k in &mine {
-        match start_mode(&case_dir(&opts.out_dir, &sweep.cases[k])) {
+        match start_mode_for(&case_dir(&opts.out_dir, &sweep.cases[k]), &sweep.cases[k]) {
             StartMode::Skip => {
                 outcomes[k] = CaseOutcome::Skipped;
                 warn_if_case_changed(sweep, k, opts);
@@ -472,7 +511,14 @@ fn run_one(
     let threads = case.numerics.threads;
     let tag = format!("{} [{pos}/{total}] {}", process_label(opts), sc.name);
     if opts.verbosity >= 0 {
-        let how = if mode == StartMode::Resume { "resuming from its checkpoint" } else { "starting" };
+        let how = match mode {
+            StartMode::Resume => "resuming from its checkpoint".to_owned(),
+            StartMode::Extend { ran } => format!(
+                "continuing from its checkpoint: it ended not steady after {ran} impacts, its budget is now {}",
+                case.erodent.impacts
+            ),
+            _ => "starting".to_owned(),
+        };
         log_line!("{tag}: {how} ({threads} threads)");
     }
     if mode == StartMode::Fresh {
@@ -556,7 +602,7 @@ fn run_case_in_pool(
     // Per-impact lines of concurrent cases (several jobs, or several processes) would interleave.
     let verbosity = if jobs == 1 && opts.size <= 1 { opts.verbosity } else { opts.verbosity.min(-1) };
     pool.install(|| {
-        let mut resumed = mode == StartMode::Resume;
+        let mut resumed = matches!(mode, StartMode::Resume | StartMode::Extend { .. });
         let mut sim = if resumed {
             match crate::run::prepare(case.clone(), &label, Some(&anchor), dir, true, verbosity) {
                 Ok(sim) => sim,
