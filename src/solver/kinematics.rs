@@ -51,21 +51,15 @@ fn gradients<const ADVANCE: bool>(
     out: &mut [Mat3],
     minv: &mut [Mat3],
 ) {
+    let avx2 = lanes_available();
     out.par_iter_mut().zip(minv.par_iter_mut()).zip(volume.par_iter_mut()).enumerate().for_each(
         |(i, ((l, mi_out), vol))| {
-            let mut lu = Mat3::zeros();
-            let mut m = Mat3::zeros();
-            // The terms of Geometry::volume_rate_into, in its order.
-            let mut rate = if ADVANCE { geom.volume_rate_boundary(i, &u[i]) } else { 0.0 };
-            for s in nb.range(i) {
-                let j = nb.index[s] as usize;
-                if ADVANCE {
-                    rate += geom.volume_rate_slot(s, &u[j], &u[i]);
-                }
-                let b = geom.beta(nb, s);
-                lu += (u[j] - u[i]) * b.transpose();
-                m += (x[j] - x[i]) * b.transpose();
-            }
+            let (mut lu, mut m, rate) = match avx2 {
+                // SAFETY: lanes_available() checked the CPU.
+                #[cfg(target_arch = "x86_64")]
+                true => unsafe { avx::row_sums::<ADVANCE>(geom, nb, x, u, i) },
+                _ => row_sums::<ADVANCE>(geom, nb, x, u, i),
+            };
             if ADVANCE {
                 *vol += dt * rate;
             }
@@ -81,4 +75,157 @@ fn gradients<const ADVANCE: bool>(
             *mi_out = mi;
         },
     );
+}
+
+/// Whether the CPU runs [`avx::row_sums`] (the same bits as [`row_sums`]).
+fn lanes_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        return true;
+    }
+    false
+}
+
+/// Row `i`'s sums `Σⱼ (uⱼ − uᵢ) ⊗ βᵢⱼ` and `Σⱼ (xⱼ − xᵢ) ⊗ βᵢⱼ` in slot order (from zero), and
+/// with `ADVANCE` the volume rate `βᵇᵢ·uᵢ + Σⱼ(Γᵢⱼ·uⱼ − Γⱼᵢ·uᵢ)` in
+/// [`Geometry::volume_rate_into`]'s order.
+#[inline]
+fn row_sums<const ADVANCE: bool>(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    x: &[Vec3],
+    u: &[Vec3],
+    i: usize,
+) -> (Mat3, Mat3, f64) {
+    let mut lu = Mat3::zeros();
+    let mut m = Mat3::zeros();
+    let mut rate = if ADVANCE { geom.volume_rate_boundary(i, &u[i]) } else { 0.0 };
+    for s in nb.range(i) {
+        let j = nb.index[s] as usize;
+        if ADVANCE {
+            rate += geom.volume_rate_slot(s, &u[j], &u[i]);
+        }
+        let b = geom.beta(nb, s);
+        lu += (u[j] - u[i]) * b.transpose();
+        m += (x[j] - x[i]) * b.transpose();
+    }
+    (lu, m, rate)
+}
+
+/// [`row_sums`] with the 18 products of a slot in five AVX2 vectors: each entry is the same
+/// product added to the same running sum in slot order, so the bits are the scalar ones.
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::{Geometry, Mat3, NeighbourCsr, Vec3};
+    use std::arch::x86_64::*;
+
+    /// The three components of `v` in lanes 0–2 (lane 3 zero), without reading past them.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn load3(v: &Vec3) -> __m256d {
+        // SAFETY: the mask reads lanes 0–2 only, the three f64 of `v`.
+        unsafe { _mm256_maskload_pd(v.as_ptr(), _mm256_setr_epi64x(-1, -1, -1, 0)) }
+    }
+
+    /// See [`super::row_sums`]; the products in row-major order of `lu` then `m`:
+    /// entry `3r + c` of `lu` is `Δu_r β_c`, entry `9 + 3r + c` is `Δx_r β_c`.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn row_sums<const ADVANCE: bool>(
+        geom: &Geometry,
+        nb: &NeighbourCsr,
+        x: &[Vec3],
+        u: &[Vec3],
+        i: usize,
+    ) -> (Mat3, Mat3, f64) {
+        let mut acc = [_mm256_setzero_pd(); 5];
+        let mut rate = if ADVANCE { geom.volume_rate_boundary(i, &u[i]) } else { 0.0 };
+        let (ui, xi) = (load3(&u[i]), load3(&x[i]));
+        for s in nb.range(i) {
+            let j = nb.index[s] as usize;
+            if ADVANCE {
+                rate += geom.volume_rate_slot(s, &u[j], &u[i]);
+            }
+            debug_assert!(geom.gamma_in[s] == geom.gamma_on[nb.mirror[s] as usize], "gamma_in out of step at slot {s}");
+            let b = _mm256_sub_pd(load3(&geom.gamma_in[s]), load3(&geom.gamma_on[s]));
+            let du = _mm256_sub_pd(load3(&u[j]), ui);
+            let dx = _mm256_sub_pd(load3(&x[j]), xi);
+            // β in the column patterns (0 1 2 0), (1 2 0 1), (2 0 1 2) of the five vectors.
+            let b0 = _mm256_permute4x64_pd::<0b00_10_01_00>(b);
+            let b1 = _mm256_permute4x64_pd::<0b01_00_10_01>(b);
+            let b2 = _mm256_permute4x64_pd::<0b10_01_00_10>(b);
+            // Rows: (u0 u0 u0 u1), (u1 u1 u2 u2), (u2 x0 x0 x0), (x1 x1 x1 x2), (x2 x2 . .).
+            let r0 = _mm256_permute4x64_pd::<0b01_00_00_00>(du);
+            let r1 = _mm256_permute4x64_pd::<0b10_10_01_01>(du);
+            let r2 = _mm256_blend_pd::<0b1110>(
+                _mm256_permute4x64_pd::<0b10_10_10_10>(du),
+                _mm256_permute4x64_pd::<0b00_00_00_00>(dx),
+            );
+            let r3 = _mm256_permute4x64_pd::<0b10_01_01_01>(dx);
+            let r4 = _mm256_permute4x64_pd::<0b10_10_10_10>(dx);
+            acc[0] = _mm256_add_pd(acc[0], _mm256_mul_pd(r0, b0));
+            acc[1] = _mm256_add_pd(acc[1], _mm256_mul_pd(r1, b1));
+            acc[2] = _mm256_add_pd(acc[2], _mm256_mul_pd(r2, b2));
+            acc[3] = _mm256_add_pd(acc[3], _mm256_mul_pd(r3, b0));
+            acc[4] = _mm256_add_pd(acc[4], _mm256_mul_pd(r4, b1));
+        }
+        let mut e = [0.0; 20];
+        for (k, a) in acc.iter().enumerate() {
+            // SAFETY: e holds 20 f64, 4k + 4 ≤ 20.
+            unsafe { _mm256_storeu_pd(e.as_mut_ptr().add(4 * k), *a) };
+        }
+        let lu = Mat3::new(e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8]);
+        let m = Mat3::new(e[9], e[10], e[11], e[12], e[13], e[14], e[15], e[16], e[17]);
+        (lu, m, rate)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The AVX2 row sums equal the scalar ones bit for bit (every row of a 17-particle graph
+    /// with random positions, velocities and Γ, zeros and signed zeros among them), with and
+    /// without the volume rate.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn lane_row_sums_equal_the_scalar_sums_bitwise() {
+        if !lanes_available() {
+            return;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let n: usize = 17;
+        let mut v = |scale: f64| match rng.random_range(0..8) {
+            0 => 0.0,
+            1 => -0.0,
+            _ => rng.random_range(-1.0..1.0) * scale,
+        };
+        let mut vec3 = |scale: f64| Vec3::new(v(scale), v(scale), v(scale));
+        let x: Vec<Vec3> = (0..n).map(|_| vec3(1e-5)).collect();
+        let u: Vec<Vec3> = (0..n).map(|_| vec3(30.0)).collect();
+        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
+        for i in 0..n {
+            nb.index.extend((0..n).filter(|&j| j != i && (i + j) % 3 != 0).map(|j| j as u32));
+            nb.ptr.push(nb.index.len() as u32);
+        }
+        nb.compute_mirror();
+        let mut geom = Geometry::default();
+        geom.gamma_on = (0..nb.index.len()).map(|_| vec3(1e-10)).collect();
+        geom.gamma_in = (0..nb.index.len()).map(|k| geom.gamma_on[nb.mirror[k] as usize]).collect();
+        geom.boundary_vector = (0..n).map(|_| vec3(1e-10)).collect();
+        let bits = |(a, b, r): (Mat3, Mat3, f64)| {
+            a.iter().chain(b.iter()).map(|v| v.to_bits()).chain([r.to_bits()]).collect::<Vec<u64>>()
+        };
+        for i in 0..n {
+            // SAFETY: lanes_available() checked the CPU.
+            let lanes = unsafe { avx::row_sums::<true>(&geom, &nb, &x, &u, i) };
+            assert_eq!(bits(lanes), bits(row_sums::<true>(&geom, &nb, &x, &u, i)), "row {i}");
+            let lanes = unsafe { avx::row_sums::<false>(&geom, &nb, &x, &u, i) };
+            assert_eq!(bits(lanes), bits(row_sums::<false>(&geom, &nb, &x, &u, i)), "row {i}");
+        }
+    }
 }
