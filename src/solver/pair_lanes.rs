@@ -165,7 +165,12 @@ mod avx {
         // In registers: a store of the vector and loads of its lanes stalled the store
         // forwarding (17 % of the row's time).
         let (lo, hi) = (_mm256_castpd256_pd128(a), _mm256_extractf128_pd::<1>(a));
-        [_mm_cvtsd_f64(lo), _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)), _mm_cvtsd_f64(hi), _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi))]
+        [
+            _mm_cvtsd_f64(lo),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)),
+            _mm_cvtsd_f64(hi),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi)),
+        ]
     }
     #[inline]
     #[target_feature(enable = "avx2")]
