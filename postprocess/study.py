@@ -216,6 +216,20 @@ def slope(xs, ys) -> float:
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else math.nan
 
 
+def friction_verdict(pairs: list[tuple[float, float, float, float]]) -> str:
+    """Result 3 from (μ = 0 rate, its ± 95 %, μ = 1 rate, its ± 95 %) per model and angle: agree
+    when every μ = 1 interval lies above its μ = 0 interval, undecided when the μ = 1 rates are
+    all the larger but some intervals overlap, disagree otherwise."""
+    if not pairs:
+        return "not run yet"
+    if all((r1 - c1) > (r0 + c0) for r0, c0, r1, c1 in pairs):
+        return "agree"
+    if all(r1 > r0 for r0, _, r1, _ in pairs):
+        # The rates order as the study's, but the intervals overlap: more impacts decide it.
+        return "undecided (the μ = 1 rate is the larger, the intervals overlap)"
+    return "disagree"
+
+
 def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str]]:
     spacing = default_spacing(runs)
     base = [r for r in select(runs, spacing, mu=0.0, speed=STUDY_SPEED) if r.is_original_set()]
@@ -252,14 +266,20 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
         spread = (max(lh_pts) - min(lh_pts)) / (sum(lh_pts) / len(lh_pts))
         parts.append(f"L-H ultimate stress spread {100 * spread:.2g} % over {len(lh_pts)} angles")
         ok.append(spread < 0.05)
-    verdict = ("agree" if all(ok) else "disagree") if len(ok) == 3 else "not run yet (needs ≥ 3 angles per model)"
+    if len(ok) == 3:
+        verdict = "agree" if all(ok) else "disagree"
+    elif ok:
+        # The models that ran at three angles are judged; the others are still missing.
+        verdict = ("agrees so far" if all(ok) else "disagrees so far") + " (not every model at ≥ 3 angles yet)"
+    else:
+        verdict = "not run yet (needs ≥ 3 angles per model)"
     out.append(("2", "C-S and J-C plastic work density at failure rises with angle; L-H ultimate stress does not "
                 "depend on angle", "; ".join(parts) or "—",
                 f"{verdict} (rule: both slopes > 0 and the L-H spread < 5 %)"))
 
     # 3. Friction raises low-angle erosion.
     fr = [r for r in select(runs, spacing, speed=STUDY_SPEED) if r.is_original_set()]
-    parts, ok = [], []
+    parts, pairs = [], []
     for m in ("johnson-cook", "cowper-symonds"):
         for ang in (15.0, 30.0):
             r0 = [r for r in fr if r.get(sp.MODEL) == m and math.isclose(r.get(sp.ANGLE), ang) and r.get(sp.FRICTION) == 0]
@@ -267,11 +287,11 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
                   and math.isclose(r.get(sp.FRICTION), 1.0)]
             if r0 and r1:
                 a, b = r0[0], r1[0]
-                parts.append(f"{sp.MODEL_SHORT[m]} {ang:g}°: μ = 0 {rate_str(a)}, μ = 1 {rate_str(b)} mg/g")
-                gap = (b.num("erosion_rate_mg_per_g") - b.num("erosion_rate_ci95_mg_per_g")) - (
-                    a.num("erosion_rate_mg_per_g") + a.num("erosion_rate_ci95_mg_per_g"))
-                ok.append(gap > 0)
-    verdict = ("agree" if all(ok) else "disagree") if ok else "not run yet"
+                r_a, r_b = a.num("erosion_rate_mg_per_g"), b.num("erosion_rate_mg_per_g")
+                factor = f" ({r_b / r_a:.2g}×)" if r_a > 0 else ""
+                parts.append(f"{sp.MODEL_SHORT[m]} {ang:g}°: μ = 0 {rate_str(a)}, μ = 1 {rate_str(b)} mg/g{factor}")
+                pairs.append((r_a, a.num("erosion_rate_ci95_mg_per_g"), r_b, b.num("erosion_rate_ci95_mg_per_g")))
+    verdict = friction_verdict(pairs)
     out.append(("3", "Without friction low-angle erosion is far too small; μ up to 1.0 raises it greatly",
                 "; ".join(parts) or "—", f"{verdict} (rule: the μ = 1 interval lies above the μ = 0 interval)"))
 
@@ -380,7 +400,9 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         "and are never plotted. `scripts/reproduce-study` continues them. The checkpoint of a run still",
         "running at the end of a session is committed without its geometry history",
         "(`scripts/strip-geometry-history`, then `git add -f study/<study>/<case>/checkpoint.h5`), because",
-        "a new machine starts from the repository alone; it leaves git when the run completes.",
+        "a new machine starts from the repository alone; it leaves git when the run completes. It is",
+        "committed once, at the end of the session (≈ 5 MB each): a submission that carried the study's",
+        "checkpoints again and again was refused for its size, and two sessions' work was lost with it.",
         "",
         "## The study's five results",
         "",

@@ -492,3 +492,20 @@ fn stripping_the_geometry_history_keeps_a_checkpoint_that_resumes() {
     assert!(out.status.success(), "{err}");
     assert!(err.contains("no geometry history"), "no warning about the missing history:\n{err}");
 }
+
+/// Result 3's verdict (postprocess/study.py): agree when every μ = 1 interval lies above its
+/// μ = 0 interval, undecided when only the rates order so, disagree when they do not.
+#[test]
+fn the_friction_verdict_separates_agreement_overlap_and_disagreement() {
+    let Some(py) = python() else { return };
+    let code = "import sys; sys.path.insert(0, 'postprocess'); import study as s\n\
+                assert s.friction_verdict([]) == 'not run yet'\n\
+                assert s.friction_verdict([(0.1, 0.05, 1.0, 0.2)]) == 'agree'\n\
+                assert s.friction_verdict([(0.14, 0.11, 1.24, 1.13)]).startswith('undecided')\n\
+                assert s.friction_verdict([(0.1, 0.05, 1.0, 0.2), (0.14, 0.11, 1.24, 1.13)]).startswith('undecided')\n\
+                assert s.friction_verdict([(1.0, 0.1, 0.5, 0.1)]) == 'disagree'\n\
+                assert s.friction_verdict([(0.1, 0.05, 1.0, 0.2), (1.0, 0.1, 0.5, 0.1)]) == 'disagree'\n";
+    let out =
+        std::process::Command::new(py).current_dir(env!("CARGO_MANIFEST_DIR")).args(["-c", code]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
