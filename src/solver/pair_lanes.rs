@@ -80,7 +80,7 @@ pub(super) fn pack(inp: &FluxInput<'_>, s_corr: &[Mat3], area: &[f64], i: usize)
 /// compiled for AVX2 and inlined into [`row_avx2`], the only entry.
 #[cfg(target_arch = "x86_64")]
 mod avx {
-    use super::{FluxInput, Record, AREA, FIELDS, LANES, LG, MT, P, RHO, S, SC, SG, U, X};
+    use super::{FluxInput, Record, SyncSlice, AREA, FIELDS, LANES, LG, MT, P, RHO, S, SC, SG, U, X};
     use crate::math::Vec3;
     use std::arch::x86_64::*;
 
@@ -158,19 +158,6 @@ mod avx {
     #[target_feature(enable = "avx2")]
     fn sel(m: L, a: L, b: L) -> L {
         _mm256_blendv_pd(b, a, m)
-    }
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn lanes(a: L) -> [f64; LANES] {
-        // In registers: a store of the vector and loads of its lanes stalled the store
-        // forwarding (17 % of the row's time).
-        let (lo, hi) = (_mm256_castpd256_pd128(a), _mm256_extractf128_pd::<1>(a));
-        [
-            _mm_cvtsd_f64(lo),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)),
-            _mm_cvtsd_f64(hi),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi)),
-        ]
     }
     #[inline]
     #[target_feature(enable = "avx2")]
@@ -297,7 +284,7 @@ mod avx {
         records: &[Record],
         i: usize,
         slots: &[usize; LANES],
-    ) -> ([Vec3; LANES], [[f64; 2]; LANES]) {
+    ) -> (V, [L; 2]) {
         let j = |k: usize| &records[nb.index[slots[k]] as usize];
         let t = transpose([j(0), j(1), j(2), j(3)]);
         let ri = &records[i];
@@ -351,10 +338,62 @@ mod avx {
         let fd = scale(add_v(normal, shear), mul(mul(half, bn), rho));
         f = sel_v(has_area, add_v(f, fd), f);
         power[0] = sel(has_area, neg(dot(fd, du_raw)), zero);
-        let (fx, fy, fz) = (lanes(f[0]), lanes(f[1]), lanes(f[2]));
-        let (p0, p1) = (lanes(power[0]), lanes(power[1]));
-        let fk = |k: usize| Vec3::new(fx[k], fy[k], fz[k]);
-        ([fk(0), fk(1), fk(2), fk(3)], [[p0[0], p1[0]], [p0[1], p1[1]], [p0[2], p1[2]], [p0[3], p1[3]]])
+        (f, power)
+    }
+
+    /// Writes the first `count` pairs of the group: force `f` into slot `slots[k]`, `−f` into
+    /// its mirror, the powers into `pp`, straight from the vectors (each lane's force transposed
+    /// into `(x, y, z, 0)` and stored as 16 + 8 bytes; the pair of powers as 16).
+    ///
+    /// # Safety
+    /// The slots belong to the calling row and their mirrors to no other writer (pass A's rule).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn store_group(
+        nb: &crate::neighbours::NeighbourCsr,
+        pf: &SyncSlice<'_, Vec3>,
+        pp: &SyncSlice<'_, [f64; 2]>,
+        slots: &[usize; LANES],
+        count: usize,
+        f: V,
+        power: [L; 2],
+    ) {
+        // 4 × 4 transpose of the rows (fx, fy, fz, 0): lane k's force in fk[k].
+        let zero = _mm256_setzero_pd();
+        let t0 = _mm256_unpacklo_pd(f[0], f[1]);
+        let t1 = _mm256_unpackhi_pd(f[0], f[1]);
+        let t2 = _mm256_unpacklo_pd(f[2], zero);
+        let t3 = _mm256_unpackhi_pd(f[2], zero);
+        let fk = [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ];
+        let lo = _mm256_unpacklo_pd(power[0], power[1]);
+        let hi = _mm256_unpackhi_pd(power[0], power[1]);
+        let pk = [
+            _mm256_castpd256_pd128(lo),
+            _mm256_castpd256_pd128(hi),
+            _mm256_extractf128_pd::<1>(lo),
+            _mm256_extractf128_pd::<1>(hi),
+        ];
+        for k in 0..count {
+            let s = slots[k];
+            let m = nb.mirror[s] as usize;
+            let put = |slot: usize, v: __m256d| {
+                // SAFETY: the caller owns `slot` (see above); a Vec3 is three contiguous f64.
+                unsafe {
+                    let dst = pf.slice_mut(slot, slot + 1).as_mut_ptr() as *mut f64;
+                    _mm_storeu_pd(dst, _mm256_castpd256_pd128(v));
+                    _mm_store_sd(dst.add(2), _mm256_extractf128_pd::<1>(v));
+                }
+            };
+            put(s, fk[k]);
+            put(m, neg(fk[k]));
+            // SAFETY: as above; [f64; 2] is two contiguous f64.
+            unsafe { _mm_storeu_pd(pp.slice_mut(s, s + 1).as_mut_ptr() as *mut f64, pk[k]) };
+        }
     }
 }
 
@@ -440,9 +479,7 @@ unsafe fn row_avx2(
         let last = row.end - 1;
         let group = [s0, (s0 + 1).min(last), (s0 + 2).min(last), (s0 + 3).min(last)];
         let (f, p) = avx::four_pairs(inp, geom, nb, records, i, &group);
-        for k in 0..LANES.min(row.end - s0) {
-            unsafe { store(nb, pf, pp, group[k], f[k], p[k]) };
-        }
+        unsafe { avx::store_group(nb, pf, pp, &group, LANES.min(row.end - s0), f, p) };
         s0 += LANES;
     }
 }
