@@ -398,3 +398,19 @@ fn a_completed_run_that_is_not_steady_continues_when_its_budget_is_raised() {
     assert_eq!(read_summary(&names[1]).unwrap().n_impacts, 2, "a steady case was continued");
     assert_eq!(read_summary(&names[0]).unwrap().n_impacts, 3, "the not-steady case was not continued");
 }
+
+/// A stopped case's checkpoint carries the wall time it ran, and the resumed run's summary
+/// reports the earlier sessions' wall time plus its own (it reported its last session alone).
+#[test]
+fn a_resumed_case_reports_the_wall_time_of_all_its_sessions() {
+    let (sweep, mut opts, case_dir) = stopped_case("wall", 1, 30);
+    let stopped = read_summary(&case_dir).unwrap().wall_time_s;
+    let (_, json) = fvpm::io::checkpoint::read_checkpoint(&case_dir.join("checkpoint.h5")).unwrap();
+    let state: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let carried = state["wall_time_before"].as_f64().unwrap();
+    assert!(carried > 0.0 && carried >= 0.5 * stopped, "checkpoint carries {carried} s, the run had {stopped} s");
+    opts.max_steps_per_case = None;
+    run_sweep(&sweep, &opts).unwrap();
+    let total = read_summary(&case_dir).unwrap().wall_time_s;
+    assert!(total > carried, "resumed run reports {total} s, less than the {carried} s before it");
+}

@@ -98,8 +98,14 @@ impl RunFiles {
     /// reproduce), so `--resume` continues bitwise from any step boundary, inside an impact too.
     fn checkpoint(sim: &Simulation) -> Result<(), FvpmError> {
         let path = sim.out.checkpoint();
-        let json = serde_json::to_string(&sim.state)
-            .map_err(|e| FvpmError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let err = |e: serde_json::Error| FvpmError::Io { path: path.display().to_string(), reason: e.to_string() };
+        // The checkpoint carries the wall time of every session so far, this one's included, so
+        // that a resumed run's summary reports the whole run (it carried the earlier sessions'
+        // total only, i.e. zero, and resumed runs reported their last session alone).
+        let mut state = serde_json::to_value(&sim.state).map_err(err)?;
+        state["wall_time_before"] =
+            serde_json::Value::from(sim.state.wall_time_before + sim.session.start.elapsed().as_secs_f64());
+        let json = serde_json::to_string(&state).map_err(err)?;
         checkpoint::write_checkpoint(&path, &sim.state.world.particles, &json, sim.solver.geometry_state())?;
         Ok(())
     }
