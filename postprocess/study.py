@@ -406,6 +406,8 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         "",
         "## The study's five results",
         "",
+        "What the runs show result by result, and why fvpm agrees or not: [study-findings.md](study-findings.md).",
+        "",
         "| # | the study | fvpm | verdict |",
         "| --- | --- | --- | --- |",
     ]
