@@ -205,9 +205,9 @@ pub(super) fn pair_scalar(
 /// Pass A: pair force and the power of its non-adjoint parts for every slot whose neighbour
 /// index is larger: `pair_power[s] = [−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W); the other
 /// slots get zero power, so `Σ_s pair_power[s]` is the power of every pair once. `s_corr` is
-/// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair). The pairs of a
-/// row go four at a time through [`super::pair_lanes`] (bitwise [`pair_scalar`]), the rest
-/// one by one.
+/// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair). Where the CPU
+/// has AVX2 the pairs of a row go four at a time through [`super::pair_lanes`] (bitwise
+/// [`pair_scalar`]; `records` is its scratch), elsewhere one by one through [`pair_scalar`].
 pub(super) fn pair_forces_into(
     inp: &FluxInput<'_>,
     geom: &Geometry,

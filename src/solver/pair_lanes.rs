@@ -1,17 +1,18 @@
-//! Pass A of the fluxes on four pairs of a row at once (lanes): the pair force `Fᵢⱼ` and the
-//! power of its non-adjoint parts, exactly as [`super::fluxes::pair_scalar`] gives them.
+//! Pass A of the fluxes on four pairs of a row at once (AVX2 lanes): the pair force `Fᵢⱼ` and
+//! the power of its non-adjoint parts, exactly as [`super::fluxes::pair_scalar`] gives them.
 //!
 //! Each lane performs the same IEEE operations in the same order as the scalar kernel (nalgebra's
 //! `M v` is `(M₀₀v₀ + M₀₁v₁) + M₀₂v₂` per row, a dot product `(a₀b₀ + a₁b₁) + a₂b₂`, `|v|` the
 //! root of that), and the scalar kernel's branches become selections — never an added zero,
 //! which would turn a −0 into +0 — so the results are bitwise those of the scalar kernel, for
-//! any grouping of a row's pairs into lanes. Rust never contracts a product and a sum into an
-//! FMA, so the AVX2 build of the same code ([`Lanes::Avx2`], chosen at run time when the CPU
-//! has it) gives the same bits as the portable one (SSE2 on any x86-64).
+//! any grouping of a row's pairs into lanes. [`Lanes::detect`] picks the lanes at run time
+//! where the CPU has AVX2 and the scalar kernel elsewhere: the default build runs on any x86-64.
 //!
-//! What it saves: the pair kernel (≈ 250 floating-point operations) is about half of a default
-//! resolution impact's time; in lanes the arithmetic runs 4 (AVX2) or 2 (SSE2) pairs per
-//! instruction, and what remains is the gather of the four neighbours' fields.
+//! The far particles' fields are packed once per step into aligned 64-f64 [`Record`]s, which load
+//! as 4 × 4 transposed blocks; the upper slots of a row (its sorted tail) go in groups of four,
+//! the last group padded with its last pair. Measured (BENCHMARKS.md): the flux stage of a
+//! default-resolution impact 10.9–11.4 → 8.8 s on one thread; what remains is mostly the loads
+//! of the records.
 
 use super::fluxes::{pair_scalar, FluxInput};
 use crate::geometry::Geometry;
