@@ -385,7 +385,7 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         "",
         "Leguizamón et al. 2016 (method.md §0) at the default resolution (5.3 µm, 3 levels), 55 m/s unless",
         "stated, translating erodents, eroded mass = mass of the removed particles, each run until its",
-        "erosion curve is steady (`steady.early_stop`, at most 400 impacts; cases/study/base.toml).",
+        "erosion curve is steady with its 95 % interval within ± 50 % of the rate (`steady.early_stop`, `steady.early_stop_relative_ci`; before the sixteenth session at the first steady verdict), at most 400 impacts (cases/study/base.toml).",
         "Impacts overlap, as in the study (erodent–erodent contact neglected): a sphere is launched every",
         "100 ns (`erodent.launch_interval`, about the 108 ns contact time), with no relaxation between",
         "impacts. On the coarse validation case this reproduces sequential impacts at 45° and 90° within",

@@ -103,8 +103,9 @@ fn built_in_quickstart_is_the_shipped_file() {
 
 /// The study's sweeps (`cases/study/*.toml`, run by `scripts/reproduce-study`): no case is run
 /// twice across them (postprocess/study.py merges shared runs), every case stops at its first
-/// steady verdict or after its budget of 400 impacts, and the first cases of each, as many as the script's first pass runs, are the
-/// issue's "first complete set".
+/// steady verdict with its interval within ± 50 % or after its budget of 400 impacts, and the
+/// first cases of each, as many as the script's first pass runs, are the issue's "first
+/// complete set".
 #[test]
 fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
     let dir = cases_dir().join("study");
@@ -125,7 +126,12 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
         };
         let k = first.iter().find(|(n, _)| n == name).map_or(0, |(_, k)| *k);
         for (i, c) in sweep.cases.into_iter().enumerate() {
-            assert!(c.case.steady.early_stop && c.case.erodent.impacts == 400, "{name}/{}", c.name);
+            let st = &c.case.steady;
+            assert!(
+                st.early_stop && st.early_stop_relative_ci == 0.5 && c.case.erodent.impacts == 400,
+                "{name}/{}",
+                c.name
+            );
             if i < k {
                 first_cases.push(c.case.clone());
             }

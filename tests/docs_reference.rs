@@ -65,6 +65,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("steady.min_impacts", "impacts"),
     ("steady.min_eroded_particles", "particles (ρ₀Δx³)"),
     ("steady.early_stop", "–"),
+    ("steady.early_stop_relative_ci", "– (fraction of the rate)"),
     ("steady.confidence", "–"),
 ];
 

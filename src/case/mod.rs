@@ -313,6 +313,10 @@ pub struct Steady {
     pub min_eroded_particles: u32,
     /// Stop the run once the rate is steady and its confidence interval is settled [false].
     pub early_stop: bool,
+    /// With `early_stop`: stop only at a steady verdict whose interval half-width is at most
+    /// this fraction of the rate (`ci95 ≤ x · rate`), in [0, 1); 0 stops at the first steady
+    /// verdict, whose interval can be ± 90 % when few impacts have removed particles \[0\].
+    pub early_stop_relative_ci: f64,
     /// Confidence level of the reported interval (`erosion_rate_ci95_mg_per_g` keeps its name)
     /// and of the rate's significance test, in (0, 1) [0.95].
     pub confidence: f64,
@@ -320,7 +324,13 @@ pub struct Steady {
 
 impl Default for Steady {
     fn default() -> Self {
-        Steady { min_impacts: 20, min_eroded_particles: 10, early_stop: false, confidence: 0.95 }
+        Steady {
+            min_impacts: 20,
+            min_eroded_particles: 10,
+            early_stop: false,
+            early_stop_relative_ci: 0.0,
+            confidence: 0.95,
+        }
     }
 }
 

@@ -199,6 +199,15 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     if !(s.confidence > 0.0 && s.confidence < 1.0) {
         return err("steady.confidence", format!("must be in (0, 1), got {}", fmt_num(s.confidence)));
     }
+    if !(s.early_stop_relative_ci >= 0.0 && s.early_stop_relative_ci < 1.0) {
+        return err(
+            "steady.early_stop_relative_ci",
+            format!(
+                "must be in [0, 1) (a steady rate's interval is always narrower than the rate), got {}",
+                fmt_num(s.early_stop_relative_ci)
+            ),
+        );
+    }
     Ok(())
 }
 
@@ -264,6 +273,9 @@ mod tests {
         assert_eq!(key_of(|c| c.numerics.penalty_factor = 0.99), k("numerics.penalty_factor"));
         assert_eq!(key_of(|c| c.steady.confidence = 1.0), k("steady.confidence"));
         assert_eq!(key_of(|c| c.steady.min_impacts = 1), k("steady.min_impacts"));
+        assert_eq!(key_of(|c| c.steady.early_stop_relative_ci = 1.0), k("steady.early_stop_relative_ci"));
+        assert_eq!(key_of(|c| c.steady.early_stop_relative_ci = -0.1), k("steady.early_stop_relative_ci"));
+        assert_eq!(key_of(|c| c.steady.early_stop_relative_ci = f64::NAN), k("steady.early_stop_relative_ci"));
         assert_eq!(key_of(|c| c.target.fixed_layers = 0), k("target.fixed_layers"));
     }
 

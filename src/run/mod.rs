@@ -331,11 +331,14 @@ impl Simulation {
         })
     }
 
+    /// Whether the early stop applies now: steady, and with `steady.early_stop_relative_ci` an
+    /// interval at most that fraction of the rate ([`steady::stops_early`]).
     fn steady_stop(&self) -> bool {
         if !self.case.steady.early_stop || self.state.impacts.len() < self.case.steady.min_impacts as usize {
             return false;
         }
-        self.steady_estimate().steady
+        let est = self.steady_estimate();
+        steady::stops_early(est.steady, est.rate, est.ci95, self.case.steady.early_stop_relative_ci)
     }
 
     fn steady_estimate(&self) -> steady::SteadyEstimate {

@@ -202,6 +202,13 @@ fn trend_t(x: &[f64], y: &[f64]) -> Option<f64> {
     Some(c / var_c.sqrt())
 }
 
+/// The early-stop rule: a steady verdict whose interval half-width is at most `relative_ci`
+/// times the rate, `steady ∧ (relative_ci = 0 ∨ ci95 ≤ relative_ci · rate)` (any consistent
+/// units for the rate and its interval).
+pub fn stops_early(steady: bool, rate: f64, ci95: f64, relative_ci: f64) -> bool {
+    steady && (relative_ci <= 0.0 || ci95 <= relative_ci * rate)
+}
+
 /// Detects the steady part of the cumulative erosion curve and its slope (module docs).
 ///
 /// `cumulative_erodent_kg[k]` and `cumulative_eroded_kg[k]` are the totals after impact `k`.

@@ -25,8 +25,9 @@
 //!
 //! Running a sweep again into the same folder continues it ([`start_mode`]): a case whose
 //! `summary.json` says `completed` is skipped (its figures go to `sweep.csv` as they are), unless
-//! it ended *not steady* and the sweep now gives it a larger `erodent.impacts` and nothing else
-//! changed ([`StartMode::Extend`]: it continues from its final checkpoint to the new budget); a
+//! the sweep changed only `erodent.impacts` or `steady.early_stop_relative_ci` and would not have
+//! stopped the run where it ended — not steady within a now larger budget, or an interval wider
+//! than the new target ([`StartMode::Extend`]: it continues from its final checkpoint); a
 //! case that is `running` (interrupted or killed) and has a `checkpoint.h5` resumes from it; any
 //! other case (no folder, no summary, no checkpoint, or `failed`, whose last checkpoint may hold
 //! the state that blew up) starts fresh. A checkpoint that cannot be resumed (corrupt, another
@@ -151,8 +152,10 @@ pub enum StartMode {
     Resume,
     /// Anything else: a new run (overwrites what the folder holds).
     Fresh,
-    /// `summary.json` says `completed` after `ran` impacts, not steady, the sweep's case is the
-    /// recorded one with a larger impact budget, and `checkpoint.h5` exists: continue from it.
+    /// `summary.json` says `completed` after `ran` impacts, `checkpoint.h5` exists, and the
+    /// sweep's case would not have stopped there: a larger impact budget for a run that ended
+    /// not steady, or a tighter `steady.early_stop_relative_ci` than its interval met
+    /// ([`start_mode_for`]). It continues from its checkpoint.
     /// (With overlapping impacts the continued run launches its first new sphere once the
     /// old budget's last one has left, so it is not bitwise the run with the larger budget
     /// from the start; with sequential impacts it is.)
@@ -173,30 +176,43 @@ pub fn start_mode(case_dir: &Path) -> StartMode {
 }
 
 /// What the folder of sweep case `sc` calls for: [`start_mode`], and [`StartMode::Extend`] for a
-/// completed run that ended not steady when only its impact budget was raised.
+/// completed run that the sweep's case would not have stopped ([`continues_under`]).
 pub fn start_mode_for(case_dir: &Path, sc: &SweepCase) -> StartMode {
     let mode = start_mode(case_dir);
     if mode != StartMode::Skip {
         return mode;
     }
     match read_summary(case_dir) {
-        Ok(s) if !s.steady && case_dir.join("checkpoint.h5").is_file() && budget_raised(case_dir, sc) => {
+        Ok(s) if case_dir.join("checkpoint.h5").is_file() && continues_under(case_dir, sc, &s) => {
             StartMode::Extend { ran: s.n_impacts }
         }
         _ => StartMode::Skip,
     }
 }
 
-/// Whether the folder's `case.toml` is `sc`'s case with a smaller `erodent.impacts` and nothing
-/// else different (the thread count aside).
-fn budget_raised(case_dir: &Path, sc: &SweepCase) -> bool {
+/// Whether a completed run (its folder's `case.toml` and summary `s`) goes on under the sweep's
+/// case `sc`: the two cases differ at most in `erodent.impacts` and
+/// `steady.early_stop_relative_ci` (and the thread count), `sc` allows more impacts than ran,
+/// and `sc` would not have stopped where the run ended — it was not steady, or its interval is
+/// wider than `sc`'s target ([`crate::run::steady::stops_early`]), or `sc` has no early stop.
+fn continues_under(case_dir: &Path, sc: &SweepCase, s: &Summary) -> bool {
     let Ok(mut ran) = crate::case::load_case(&case_dir.join("case.toml")) else { return false };
     let mut want = sc.case.clone();
-    let (old, new) = (ran.erodent.impacts, want.erodent.impacts);
     ran.numerics.threads = 0;
     want.numerics.threads = 0;
-    ran.erodent.impacts = new;
-    new > old && ran == want
+    ran.erodent.impacts = want.erodent.impacts;
+    ran.steady.early_stop_relative_ci = want.steady.early_stop_relative_ci;
+    if ran != want || s.n_impacts >= want.erodent.impacts as usize {
+        return false;
+    }
+    let stops = want.steady.early_stop
+        && crate::run::steady::stops_early(
+            s.steady,
+            s.erosion_rate_mg_per_g,
+            s.erosion_rate_ci95_mg_per_g,
+            want.steady.early_stop_relative_ci,
+        );
+    !stops
 }
 
 /// What happened to one case in this invocation.
@@ -514,8 +530,9 @@ fn run_one(
         let how = match mode {
             StartMode::Resume => "resuming from its checkpoint".to_owned(),
             StartMode::Extend { ran } => format!(
-                "continuing from its checkpoint: it ended not steady after {ran} impacts, its budget is now {}",
-                case.erodent.impacts
+                "continuing from its checkpoint after {ran} impacts (its case now would not have stopped there: \
+                 budget {}, interval target {})",
+                case.erodent.impacts, case.steady.early_stop_relative_ci
             ),
             _ => "starting".to_owned(),
         };
@@ -801,6 +818,51 @@ mod tests {
         assert!(f[..n - 1].iter().all(String::is_empty), "{f:?}");
         let f = result_fields(None, &CaseOutcome::Failed("boom".into()));
         assert_eq!(f[n - 1], "failed");
+    }
+
+    /// A completed case continues when the sweep's case would not have stopped it: a larger
+    /// budget for a run that was not steady, or a tighter interval target than it met; never
+    /// when another key changed or the budget is used up.
+    #[test]
+    fn a_completed_case_continues_only_where_the_new_case_would_not_have_stopped() {
+        let text = include_str!("../../cases/sweeps/tiny-model-angle.toml");
+        let sweep = crate::case::sweep::parse_sweep_str(text, "tiny.toml", Path::new("cases/sweeps")).unwrap();
+        let base = &sweep.cases[0];
+        let dir = std::env::temp_dir().join(format!("fvpm-continue-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("checkpoint.h5"), b"").unwrap();
+        let mode = |ran: &ResolvedCase, want: &ResolvedCase, steady: bool, n: usize, rate: f64, ci: f64| {
+            std::fs::write(dir.join("case.toml"), ran.to_toml_string().unwrap()).unwrap();
+            let mut s = Summary::placeholder("c", "johnson-cook");
+            s.status = RunStatus::Completed;
+            (s.steady, s.n_impacts, s.erosion_rate_mg_per_g, s.erosion_rate_ci95_mg_per_g) = (steady, n, rate, ci);
+            crate::io::summary::write_summary(&dir, &s).unwrap();
+            start_mode_for(&dir, &SweepCase { case: want.clone(), ..base.clone() })
+        };
+        let mut ran = base.case.clone();
+        ran.erodent.impacts = 100;
+        ran.steady.early_stop = true;
+        let mut tighter = ran.clone();
+        tighter.steady.early_stop_relative_ci = 0.5;
+        let mut looser = ran.clone();
+        looser.steady.early_stop_relative_ci = 0.9;
+        let mut more = ran.clone();
+        more.erodent.impacts = 200;
+        let mut other = more.clone();
+        other.erodent.seed = 7;
+        let extend = StartMode::Extend { ran: 60 };
+        // Steady at 60 impacts with ± 80 %: only a target tighter than 0.8 continues it.
+        assert_eq!(mode(&ran, &ran, true, 60, 1.0, 0.8), StartMode::Skip);
+        assert_eq!(mode(&ran, &tighter, true, 60, 1.0, 0.8), extend);
+        assert_eq!(mode(&ran, &looser, true, 60, 1.0, 0.8), StartMode::Skip);
+        // Not steady after its whole budget: a larger budget continues it, another key does not.
+        assert_eq!(mode(&ran, &ran, false, 100, 0.0, 0.0), StartMode::Skip);
+        assert_eq!(mode(&ran, &more, false, 100, 0.0, 0.0), StartMode::Extend { ran: 100 });
+        assert_eq!(mode(&ran, &other, false, 100, 0.0, 0.0), StartMode::Skip);
+        // A tighter target with the budget used up: nothing to run.
+        assert_eq!(mode(&ran, &tighter, true, 100, 1.0, 0.8), StartMode::Skip);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
