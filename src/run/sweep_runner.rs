@@ -732,6 +732,7 @@ pub fn sweep_csv_text(sweep: &Sweep, out_dir: &Path, outcomes: &[CaseOutcome]) -
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
 
