@@ -176,7 +176,8 @@ pub fn start_mode(case_dir: &Path) -> StartMode {
 }
 
 /// What the folder of sweep case `sc` calls for: [`start_mode`], and [`StartMode::Extend`] for a
-/// completed run that the sweep's case would not have stopped ([`continues_under`]).
+/// completed run that the sweep's case would not have stopped where it ended (the two cases
+/// may differ only in `erodent.impacts` and `steady.early_stop_relative_ci`).
 pub fn start_mode_for(case_dir: &Path, sc: &SweepCase) -> StartMode {
     let mode = start_mode(case_dir);
     if mode != StartMode::Skip {
