@@ -546,13 +546,21 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
 fn sigterm_stops_with_exit_0_a_running_status_and_a_checkpoint_that_resumes() {
     let dir = scratch("term");
     let reference = dir.join("reference");
-    let (code, err) = fvpm(&run_args(&s(&reference), false));
+    // Forty impacts of the tiny case (≈ 2 s): four finished within the 150 ms before the
+    // signal on a fast machine.
+    fn args(out: &str, resume: bool) -> Vec<&str> {
+        let mut a = run_args(out, resume);
+        a.extend(["--impacts", "40"]);
+        a
+    }
+    let ref_s = s(&reference);
+    let (code, err) = fvpm(&args(&ref_s, false));
     assert_eq!(code, Some(0), "reference run: {err}");
     let reference_csv = read(&reference.join("impacts.csv"));
 
     let out = dir.join("terminated");
     let out_s = s(&out);
-    let mut child = spawn(&run_args(&out_s, false));
+    let mut child = spawn(&args(&out_s, false));
     // Signal handlers are installed once the output folder is set up (case.toml written).
     let t = Instant::now();
     while !out.join("case.toml").exists() {
@@ -572,15 +580,15 @@ fn sigterm_stops_with_exit_0_a_running_status_and_a_checkpoint_that_resumes() {
     assert_eq!(code, Some(0), "SIGTERM: exit code {code:?}, expected 0; stderr: {stderr}");
     let summary = read_summary(&out).unwrap_or_else(|e| panic!("summary.json after SIGTERM: {e}"));
     assert_eq!(summary.status, RunStatus::Running, "status after SIGTERM");
-    assert!(summary.n_impacts < 4, "the run finished before SIGTERM arrived ({} impacts)", summary.n_impacts);
+    assert!(summary.n_impacts < 40, "the run finished before SIGTERM arrived ({} impacts)", summary.n_impacts);
     let (particles, _) = read_checkpoint(&out.join("checkpoint.h5")).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(particles.len(), summary.n_particles);
     assert_outputs_readable("after SIGTERM", &out, &reference_csv);
 
-    let (code, err) = fvpm(&run_args(&out_s, true));
+    let (code, err) = fvpm(&args(&out_s, true));
     assert_eq!(code, Some(0), "resume after SIGTERM: {err}");
     let done = read_summary(&out).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!((done.status, done.n_impacts), (RunStatus::Completed, 4));
+    assert_eq!((done.status, done.n_impacts), (RunStatus::Completed, 40));
     // A stop inside an impact keeps the last impact-boundary checkpoint (the amortised geometry
     // is not in the checkpoint), so the resumed run redoes that impact and the whole result is
     // the reference's, bit for bit.
