@@ -341,7 +341,8 @@ fn named_cases_run_alone_with_the_full_sweeps_results_and_an_unknown_name_is_bad
 /// A completed case that ended not steady continues from its final checkpoint when the sweep
 /// raises `erodent.impacts` and nothing else: its `impacts.csv` then equals that of a run with
 /// the larger budget from the start (sequential impacts), and the old case is kept as
-/// `case.previous.toml`. A case with another key changed, and a steady one, are kept as they are.
+/// `case.previous.toml`. A case with another key changed is kept as it is; a steady one without
+/// early stop continues as well.
 #[test]
 fn a_completed_run_that_is_not_steady_continues_when_its_budget_is_raised() {
     let dir = scratch("extend");
@@ -386,7 +387,9 @@ fn a_completed_run_that_is_not_steady_continues_when_its_budget_is_raised() {
     assert_eq!(mtime(&names[0].join("summary.json")), before, "a case with another key changed ran again");
     assert_eq!(read_summary(&names[0]).unwrap().n_impacts, 2);
 
-    // A steady one (its summary says so) is never continued.
+    // A steady one (its summary says so) continues too: the tiny case has no early stop, so
+    // the run with the larger budget from the start would have gone on (a steady case with an
+    // early stop is kept: the unit test of `start_mode_for`).
     let summary = names[1].join("summary.json");
     let text = read(&summary);
     assert!(text.contains("\"steady\": false"));
@@ -395,7 +398,7 @@ fn a_completed_run_that_is_not_steady_continues_when_its_budget_is_raised() {
     let more = dir.join("more.toml");
     std::fs::write(&more, &three).unwrap();
     assert_eq!(fvpm_sweep(&more, &out, 1), ExitCode::SUCCESS);
-    assert_eq!(read_summary(&names[1]).unwrap().n_impacts, 2, "a steady case was continued");
+    assert_eq!(read_summary(&names[1]).unwrap().n_impacts, 3, "a steady case without early stop was not continued");
     assert_eq!(read_summary(&names[0]).unwrap().n_impacts, 3, "the not-steady case was not continued");
 }
 
