@@ -4,8 +4,10 @@
 //!
 //! `cargo bench --bench step`; `RAYON_NUM_THREADS=1` for per-core figures; `FVPM_BENCH_SIZES`
 //! (e.g. `5e3,1e5`) picks sizes. Each sample advances 20 steps of a 100 µm SiC sphere hitting
-//! a Johnson–Cook Ti-6Al-4V target at 55 m/s, 45°, with the default geometry amortisation
-//! (tolerance 0.002); stage times come from `Solver::times` (printed once per case).
+//! a Johnson–Cook Ti-6Al-4V target at 55 m/s, 45°, with the geometry amortisation's tolerance
+//! pinned at 0.002 (the default until the thirteenth session; today's is 0.005) so that the
+//! figures of BENCHMARKS.md compare across sessions; stage times come from `Solver::times`
+//! (printed once per case).
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use fvpm::contact::{hertz, ContactParams, RigidSphere};
 use fvpm::material::{library, ModelName};
