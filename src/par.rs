@@ -67,6 +67,24 @@ where
     part.iter().fold(0.0, |a, s| a + s)
 }
 
+/// Two sums `[Σ f(i)[0], Σ f(i)[1]]` in one pass over `0..n`, each bitwise the [`chunked_sum`]
+/// of its component (the same chunks, the same order): one read of data that holds both.
+pub fn chunked_sum2<F>(n: usize, f: F) -> [f64; 2]
+where
+    F: Fn(usize) -> [f64; 2] + Sync,
+{
+    let add = |a: [f64; 2], v: [f64; 2]| [a[0] + v[0], a[1] + v[1]];
+    if n < PARALLEL_FROM {
+        return (0..n).fold([0.0; 2], |a, i| add(a, f(i)));
+    }
+    let len = n.div_ceil(CHUNKS);
+    let mut part = [[0.0f64; 2]; CHUNKS];
+    part.par_iter_mut().enumerate().for_each(|(c, s)| {
+        *s = (c * len..((c + 1) * len).min(n)).fold([0.0; 2], |a, i| add(a, f(i)));
+    });
+    part.iter().fold([0.0; 2], |a, s| add(a, *s))
+}
+
 /// Vector version of [`chunked_sum`].
 pub fn chunked_sum_vec3<F>(n: usize, f: F) -> crate::math::Vec3
 where
@@ -100,5 +118,16 @@ mod tests {
         assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
         let seq = (0..n).fold(0.0, |a, i| a + f(i));
         assert!((a.unwrap_or(0.0) - seq).abs() < 1e-12 * seq);
+    }
+
+    #[test]
+    fn the_paired_sum_equals_the_two_chunked_sums_bitwise() {
+        for n in [10, 8191, 100_003] {
+            let f0 = |i: usize| (i as f64 * 0.37).sin() * 1e3;
+            let f1 = |i: usize| if i % 3 == 0 { -0.0 } else { 1.0 / (1.0 + i as f64) };
+            let [a, b] = chunked_sum2(n, |i| [f0(i), f1(i)]);
+            assert_eq!(a.to_bits(), chunked_sum(n, f0).to_bits(), "n = {n}");
+            assert_eq!(b.to_bits(), chunked_sum(n, f1).to_bits(), "n = {n}");
+        }
     }
 }

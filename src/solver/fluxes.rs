@@ -336,7 +336,7 @@ pub fn internal_forces_into(
     force.resize(p.len(), Vec3::zeros());
     gather_forces_into(nb, &scratch.pair_force, force);
     let pw = &scratch.pair_power;
-    [crate::par::chunked_sum(pw.len(), |s| pw[s][0]), crate::par::chunked_sum(pw.len(), |s| pw[s][1])]
+    crate::par::chunked_sum2(pw.len(), |s| pw[s])
 }
 
 #[cfg(test)]
