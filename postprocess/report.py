@@ -10,7 +10,7 @@ Writes (DIR defaults to RUN_DIR/report):
   erosion.png    cumulative eroded mass against erodent mass with the detected steady part and
                  its 95 % band (plot_erosion.py)
   impacts.png    per impact: restitution, peak normal force, penetration, eroded mass and
-                 removed particles, crater depth and lip height (impacts.csv)
+                 removed particles, crater depth, lip height and highest damage (impacts.csv)
   section.png    the crater as a section through the impact spot (the row of finest particles
                  nearest y = 0) at the last frame of fields.vtkhdf: equivalent plastic strain and
                  damage, true aspect ratio, one marker per particle sized to its spacing
@@ -94,6 +94,13 @@ def impacts_figure(imp: dict[str, np.ndarray], out: Path) -> None:
         ax.plot(i, imp["lip_height_m"] * 1e6, "o-", ms=3, lw=1, color="C2")
     ax.set_ylabel("lip height (µm)")
     ax.grid(alpha=0.3)
+    # The incubation's progress: removal starts where the highest damage reaches 1 (the
+    # column is empty for impacts recorded before it existed).
+    if "max_damage" in imp and np.isfinite(imp["max_damage"]).any():
+        ax3 = ax.twinx()
+        ax3.plot(i, imp["max_damage"], "-", lw=1, color="C3")
+        ax3.set_ylim(0.0, 1.05)
+        ax3.set_ylabel("highest damage (–)", color="C3")
     for ax in axes[1]:
         ax.set_xlabel("impact")
     fig.suptitle("Per impact")

@@ -1,6 +1,6 @@
 //! A 20-impact coarse Johnson–Cook run (low-ductility damage set, cases/tests/erosion-20.toml)
 //! through the real binary: non-zero erosion, the exact mass book, and summary.json consistent
-//! with impacts.csv.
+//! with impacts.csv (the highest damage per impact among them).
 use std::process::Command;
 
 #[test]
@@ -39,6 +39,12 @@ fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
     assert!((s.erodent_mass_kg - 20.0 * m).abs() < 1e-12 * s.erodent_mass_kg);
     for (k, (a, b)) in rows.iter().zip(&s.impacts).enumerate() {
         assert_eq!(a, b, "impact {k}: impacts.csv and summary.json differ");
+    }
+    // Every impact records the incubation's progress: the highest damage left in the target,
+    // above zero once plastic strain has accumulated and below 1, where a particle is removed.
+    for r in &rows {
+        let d = r.max_damage.unwrap_or_else(|| panic!("impact {}: no max_damage", r.index));
+        assert!(d > 0.0 && d < 1.0, "impact {}: highest damage {d}", r.index);
     }
     // Eroded mass is the removed particles' mass: whole particles of the two levels' masses
     // ρ₀(Δx)³ and ρ₀(2Δx)³ (to the density change of their last step); the lost-domain

@@ -128,6 +128,11 @@ pub struct ImpactRecord {
     /// Net volume below the original surface, `Σ (H₀ − H) ΔA` (m³).
     #[serde(default)]
     pub crater_volume_m3: f64,
+    /// Highest damage `D = Σ Δε̄ᵖ/ε_f` among the target's particles at the end of the impact
+    /// (–): the incubation's progress, since a particle is removed when its `D` reaches 1.
+    /// `None` for impacts recorded before the field existed (an empty CSV cell).
+    #[serde(default)]
+    pub max_damage: Option<f64>,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -314,6 +319,7 @@ pub fn impacts_csv_header() -> Vec<String> {
     {
         h.push(n.to_string());
     }
+    h.push("max_damage".to_string());
     h
 }
 
@@ -366,6 +372,7 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
         for v in [r.crater_depth_m, r.lip_height_m, r.crater_volume_m3] {
             fields.push(format_f64(v));
         }
+        fields.push(r.max_damage.map(format_f64).unwrap_or_default());
         let _ = writeln!(s, "{}", fields.join(","));
     }
     s
@@ -382,11 +389,15 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
     let text = std::fs::read_to_string(&path).map_err(|e| IoError::new(&path, e))?;
     let mut lines = text.lines();
     let header = lines.next().ok_or_else(|| IoError::new(&path, "empty file, no header"))?;
-    let expected = impacts_csv_header().join(",");
-    if header != expected {
+    let columns = impacts_csv_header();
+    // Files written before `max_damage` existed (its last column) read with the field empty.
+    let n_cols = if header == columns.join(",") {
+        columns.len()
+    } else if header == columns[..columns.len() - 1].join(",") {
+        columns.len() - 1
+    } else {
         return Err(IoError::new(&path, format!("unexpected header {header:?}")));
-    }
-    let n_cols = impacts_csv_header().len();
+    };
     let mut out = Vec::new();
     for (k, line) in lines.enumerate() {
         let row = k + 2;
@@ -439,6 +450,7 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             crater_depth_m: num(37)?,
             lip_height_m: num(38)?,
             crater_volume_m3: num(39)?,
+            max_damage: if n_cols > 40 { opt(40)? } else { None },
         });
     }
     Ok(out)
@@ -502,6 +514,7 @@ mod tests {
                     crater_depth_m: 1e-6 * r(),
                     lip_height_m: 1e-7 * r(),
                     crater_volume_m3: 1e-16 * r(),
+                    max_damage: (i != 1).then(&mut r),
                 }
             })
             .collect()
@@ -652,7 +665,7 @@ mod tests {
         // Columns added later come after the older ones, so readers by position keep working.
         let pos = |n: &str| h.iter().position(|c| c == n).unwrap();
         assert!(pos("cumulative_eroded_mass_kg") < pos("lost_domain_mass_kg"));
-        assert_eq!(h.last().map(String::as_str), Some("crater_volume_m3"));
+        assert_eq!(h.last().map(String::as_str), Some("max_damage"));
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {
@@ -664,6 +677,25 @@ mod tests {
         }
         // Five 3-vectors (point, v_in, v_out, spin, contact point): two extra columns each.
         assert_eq!(v.as_object().unwrap().len() + 2 * 5, h.len(), "no extra columns");
+    }
+
+    /// A run folder written before `max_damage` existed (one column fewer) still reads, with
+    /// the field empty and everything else as written; a resumed run then rewrites it whole.
+    #[test]
+    fn impacts_written_before_the_max_damage_column_read_with_it_empty() {
+        let d = scratch("old-header");
+        let impacts = sample_impacts(4, 5);
+        let text = impacts_csv_text(&impacts);
+        let old: String =
+            text.lines().map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_owned() + "\n").collect();
+        std::fs::write(d.join(IMPACTS_FILE), old).unwrap();
+        let back = read_impacts_csv(&d).unwrap();
+        assert_eq!(back.len(), impacts.len());
+        for (a, b) in back.iter().zip(&impacts) {
+            assert_eq!(a.max_damage, None);
+            assert_eq!(*a, ImpactRecord { max_damage: None, ..b.clone() });
+        }
+        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]

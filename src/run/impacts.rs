@@ -193,6 +193,8 @@ pub fn impact_record(
         crater_depth_m: 0.0,
         lip_height_m: 0.0,
         crater_volume_m3: 0.0,
+        // The maximum is order-independent, so the record does not depend on threads.
+        max_damage: Some(w.particles.plastic.iter().map(|p| p.damage).fold(0.0, f64::max)),
     }
 }
 

@@ -8,6 +8,7 @@ use crate::error::FvpmError;
 use crate::io::summary::ImpactRecord;
 use crate::solver::StepInfo;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
@@ -73,7 +74,7 @@ impl Progress {
             return;
         }
         if let Some(r) = rec {
-            let line = format!(
+            let mut line = format!(
                 "impact {}/{} done: contact {:.1} ns, F_max {:.3} N, e = {:.3}, eroded {:.3e} kg",
                 r.index + 1,
                 self.total,
@@ -82,6 +83,9 @@ impl Progress {
                 r.restitution,
                 r.eroded_mass_kg
             );
+            if let Some(d) = r.max_damage {
+                let _ = write!(line, ", max damage {d:.3}");
+            }
             match &self.bar {
                 // Printed above the bar, which stays at the bottom.
                 Some(bar) => {
