@@ -355,18 +355,24 @@ FIGURE_TEXT = {
 
 def run_rows(runs: list[Run]) -> list[str]:
     lines = ["| study | case | status | rate (mg/g) | ± 95 % | steady | from impact | impacts | removed mass (µg) "
-             "| crater depth (µm) | wall time (h) | CFL |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| highest damage | crater depth (µm) | wall time (h) | CFL |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
         s = r.summary
         wall = s.get("wall_time_s")
         eroded = s.get("eroded_mass_kg")
         depth = s.get("crater_depth_m")
-        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+        # The incubation's progress after the last impact (removal at 1); impacts recorded
+        # before fvpm wrote it have none.
+        impacts = s.get("impacts") or [{}]
+        dmax = impacts[-1].get("max_damage")
+        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
             r.study, r.case, r.status,
             r.row.get("erosion_rate_mg_per_g", "") and f"{r.num('erosion_rate_mg_per_g'):.3g}",
             r.row.get("erosion_rate_ci95_mg_per_g", "") and f"{r.num('erosion_rate_ci95_mg_per_g'):.2g}",
             r.row.get("steady", ""), r.row.get("steady_from_impact", ""), r.row.get("n_impacts", ""),
             "" if eroded is None else f"{eroded * 1e9:.3g}",
+            "" if dmax is None else f"{dmax:.2f}",
             "" if depth is None else f"{depth * 1e6:.3g}",
             "" if wall is None else f"{wall / 3600:.2f}",
             "" if r.cfl is None else f"{r.cfl:g}"))
