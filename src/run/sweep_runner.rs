@@ -27,7 +27,9 @@
 //! `summary.json` says `completed` is skipped (its figures go to `sweep.csv` as they are), unless
 //! the sweep changed only `erodent.impacts` or `steady.early_stop_relative_ci` and would not have
 //! stopped the run where it ended — not steady within a now larger budget, or an interval wider
-//! than the new target ([`StartMode::Extend`]: it continues from its final checkpoint); a
+//! than the new target ([`StartMode::Extend`]: it continues from its final checkpoint, or,
+//! where the checkpoint is gone — the study commits none of completed runs — runs again from
+//! the start, whose impacts are the same for the same seed, and goes on); a
 //! case that is `running` (interrupted or killed) and has a `checkpoint.h5` resumes from it; any
 //! other case (no folder, no summary, no checkpoint, or `failed`, whose last checkpoint may hold
 //! the state that blew up) starts fresh. A checkpoint that cannot be resumed (corrupt, another
@@ -153,7 +155,7 @@ pub enum StartMode {
     /// Anything else: a new run (overwrites what the folder holds).
     Fresh,
     /// `summary.json` says `completed` after `ran` impacts, `checkpoint.h5` exists, and the
-    /// sweep's case would not have stopped there: a larger impact budget for a run that ended
+    /// sweep's case would not have stopped there (without the checkpoint: [`StartMode::Fresh`]): a larger impact budget for a run that ended
     /// not steady, or a tighter `steady.early_stop_relative_ci` than its interval met
     /// ([`start_mode_for`]). It continues from its checkpoint.
     /// (With overlapping impacts the continued run launches its first new sphere once the
@@ -177,15 +179,21 @@ pub fn start_mode(case_dir: &Path) -> StartMode {
 
 /// What the folder of sweep case `sc` calls for: [`start_mode`], and [`StartMode::Extend`] for a
 /// completed run that the sweep's case would not have stopped where it ended (the two cases
-/// may differ only in `erodent.impacts` and `steady.early_stop_relative_ci`).
+/// may differ only in `erodent.impacts` and `steady.early_stop_relative_ci`) — or
+/// [`StartMode::Fresh`] for such a run whose checkpoint is gone: the same seed gives the same
+/// impacts again, so running it from the start costs time, not results.
 pub fn start_mode_for(case_dir: &Path, sc: &SweepCase) -> StartMode {
     let mode = start_mode(case_dir);
     if mode != StartMode::Skip {
         return mode;
     }
     match read_summary(case_dir) {
-        Ok(s) if case_dir.join("checkpoint.h5").is_file() && continues_under(case_dir, sc, &s) => {
-            StartMode::Extend { ran: s.n_impacts }
+        Ok(s) if continues_under(case_dir, sc, &s) => {
+            if case_dir.join("checkpoint.h5").is_file() {
+                StartMode::Extend { ran: s.n_impacts }
+            } else {
+                StartMode::Fresh
+            }
         }
         _ => StartMode::Skip,
     }
@@ -864,6 +872,13 @@ mod tests {
         assert_eq!(mode(&ran, &other, false, 100, 0.0, 0.0), StartMode::Skip);
         // A tighter target with the budget used up: nothing to run.
         assert_eq!(mode(&ran, &tighter, true, 100, 1.0, 0.8), StartMode::Skip);
+        // Without its checkpoint a run that would continue starts again from impact 0; one
+        // that would not is still skipped.
+        std::fs::remove_file(dir.join("checkpoint.h5")).unwrap();
+        assert_eq!(mode(&ran, &tighter, true, 60, 1.0, 0.8), StartMode::Fresh);
+        assert_eq!(mode(&ran, &more, false, 100, 0.0, 0.0), StartMode::Fresh);
+        assert_eq!(mode(&ran, &looser, true, 60, 1.0, 0.8), StartMode::Skip);
+        assert_eq!(mode(&ran, &other, false, 100, 0.0, 0.0), StartMode::Skip);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
