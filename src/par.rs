@@ -49,22 +49,34 @@ const CHUNKS: usize = 64;
 /// Below this length the sum is one sequential loop (a parallel split would cost more).
 const PARALLEL_FROM: usize = 8192;
 
-/// Sum of `f(i)` for `i in 0..n`, bitwise independent of the thread count: the range is cut
-/// into `CHUNKS` (64) chunks whose bounds depend on `n` alone, each chunk is summed in index order
-/// (in parallel), and the partial sums are added in chunk order. No allocation.
+/// Fold of `f(i)` for `i in 0..n` with `add`, starting from `zero`, bitwise independent of the
+/// thread count: the range is cut into `CHUNKS` (64) chunks whose bounds depend on `n` alone,
+/// each chunk is folded in index order (in parallel), and the partial results are added in
+/// chunk order. No allocation. The sums below are this fold for their accumulator.
+fn chunked_fold<T, A, F>(n: usize, zero: T, add: A, f: F) -> T
+where
+    T: Copy + Send + Sync,
+    A: Fn(T, T) -> T + Sync,
+    F: Fn(usize) -> T + Sync,
+{
+    if n < PARALLEL_FROM {
+        return (0..n).fold(zero, |a, i| add(a, f(i)));
+    }
+    let len = n.div_ceil(CHUNKS);
+    let mut part = [zero; CHUNKS];
+    part.par_iter_mut().enumerate().for_each(|(c, s)| {
+        *s = (c * len..((c + 1) * len).min(n)).fold(zero, |a, i| add(a, f(i)));
+    });
+    part.iter().fold(zero, |a, s| add(a, *s))
+}
+
+/// Sum of `f(i)` for `i in 0..n`, bitwise independent of the thread count (`chunked_fold`:
+/// 64 fixed chunks, each summed in index order, the partial sums added in chunk order).
 pub fn chunked_sum<F>(n: usize, f: F) -> f64
 where
     F: Fn(usize) -> f64 + Sync,
 {
-    if n < PARALLEL_FROM {
-        return (0..n).fold(0.0, |a, i| a + f(i));
-    }
-    let len = n.div_ceil(CHUNKS);
-    let mut part = [0.0f64; CHUNKS];
-    part.par_iter_mut().enumerate().for_each(|(c, s)| {
-        *s = (c * len..((c + 1) * len).min(n)).fold(0.0, |a, i| a + f(i));
-    });
-    part.iter().fold(0.0, |a, s| a + s)
+    chunked_fold(n, 0.0, |a, b| a + b, f)
 }
 
 /// Two sums `[Σ f(i)[0], Σ f(i)[1]]` in one pass over `0..n`, each bitwise the [`chunked_sum`]
@@ -73,16 +85,7 @@ pub fn chunked_sum2<F>(n: usize, f: F) -> [f64; 2]
 where
     F: Fn(usize) -> [f64; 2] + Sync,
 {
-    let add = |a: [f64; 2], v: [f64; 2]| [a[0] + v[0], a[1] + v[1]];
-    if n < PARALLEL_FROM {
-        return (0..n).fold([0.0; 2], |a, i| add(a, f(i)));
-    }
-    let len = n.div_ceil(CHUNKS);
-    let mut part = [[0.0f64; 2]; CHUNKS];
-    part.par_iter_mut().enumerate().for_each(|(c, s)| {
-        *s = (c * len..((c + 1) * len).min(n)).fold([0.0; 2], |a, i| add(a, f(i)));
-    });
-    part.iter().fold([0.0; 2], |a, s| add(a, *s))
+    chunked_fold(n, [0.0; 2], |a, b| [a[0] + b[0], a[1] + b[1]], f)
 }
 
 /// Vector version of [`chunked_sum`].
@@ -90,16 +93,7 @@ pub fn chunked_sum_vec3<F>(n: usize, f: F) -> crate::math::Vec3
 where
     F: Fn(usize) -> crate::math::Vec3 + Sync,
 {
-    use crate::math::Vec3;
-    if n < PARALLEL_FROM {
-        return (0..n).fold(Vec3::zeros(), |a, i| a + f(i));
-    }
-    let len = n.div_ceil(CHUNKS);
-    let mut part = [Vec3::zeros(); CHUNKS];
-    part.par_iter_mut().enumerate().for_each(|(c, s)| {
-        *s = (c * len..((c + 1) * len).min(n)).fold(Vec3::zeros(), |a, i| a + f(i));
-    });
-    part.iter().fold(Vec3::zeros(), |a, s| a + s)
+    chunked_fold(n, crate::math::Vec3::zeros(), |a, b| a + b, f)
 }
 
 #[cfg(test)]

@@ -155,8 +155,8 @@ pub enum StartMode {
     /// Anything else: a new run (overwrites what the folder holds).
     Fresh,
     /// `summary.json` says `completed` after `ran` impacts, `checkpoint.h5` exists, and the
-    /// sweep's case would not have stopped there (without the checkpoint: [`StartMode::Fresh`]): a larger impact budget for a run that ended
-    /// not steady, or a tighter `steady.early_stop_relative_ci` than its interval met
+    /// sweep's case would not have stopped there (without the checkpoint: [`StartMode::Fresh`]):
+    /// a larger impact budget for a run that ended not steady, or a tighter `steady.early_stop_relative_ci` than its interval met
     /// ([`start_mode_for`]). It continues from its checkpoint.
     /// (With overlapping impacts the continued run launches its first new sphere once the
     /// old budget's last one has left, so it is not bitwise the run with the larger budget
