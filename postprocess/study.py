@@ -115,6 +115,14 @@ def material_defaults(cases_dir: Path) -> dict:
     return {}
 
 
+def impact_budget(cases_dir: Path) -> int | None:
+    """`erodent.impacts` of the study's base case: the budget of a run that does not become steady."""
+    try:
+        return int(tomllib.loads((cases_dir / "base.toml").read_text())["erodent"]["impacts"])
+    except (OSError, KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        return None
+
+
 def load_runs(study_dir: Path, cases_dir: Path) -> list[Run]:
     defaults = material_defaults(cases_dir)
     runs = []
@@ -355,8 +363,8 @@ FIGURE_TEXT = {
 
 def run_rows(runs: list[Run]) -> list[str]:
     lines = ["| study | case | status | rate (mg/g) | ± 95 % | steady | from impact | impacts | removed mass (µg) "
-             "| highest damage | crater depth (µm) | wall time (h) | CFL |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| highest damage | crater depth (µm) | timed-out impacts | wall time (h) | CFL |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
         s = r.summary
         wall = s.get("wall_time_s")
@@ -366,7 +374,10 @@ def run_rows(runs: list[Run]) -> list[str]:
         # before fvpm wrote it have none.
         impacts = s.get("impacts") or [{}]
         dmax = impacts[-1].get("max_damage")
-        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+        # Impacts whose sphere was still in contact, or on a path back into the target, at
+        # numerics.max_impact_time (docs/study-findings.md, result 1, says what they carry).
+        timed_out = s.get("timed_out_impacts")
+        lines.append("| {} | `{}` | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
             r.study, r.case, r.status,
             r.row.get("erosion_rate_mg_per_g", "") and f"{r.num('erosion_rate_mg_per_g'):.3g}",
             r.row.get("erosion_rate_ci95_mg_per_g", "") and f"{r.num('erosion_rate_ci95_mg_per_g'):.2g}",
@@ -374,12 +385,13 @@ def run_rows(runs: list[Run]) -> list[str]:
             "" if eroded is None else f"{eroded * 1e9:.3g}",
             "" if dmax is None else f"{dmax:.2f}",
             "" if depth is None else f"{depth * 1e6:.3g}",
+            "" if timed_out is None else str(timed_out),
             "" if wall is None else f"{wall / 3600:.2f}",
             "" if r.cfl is None else f"{r.cfl:g}"))
     return lines
 
 
-def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path) -> None:
+def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path, budget: int | None = None) -> None:
     page.parent.mkdir(parents=True, exist_ok=True)
     rel = os.path.relpath(fig_dir, page.parent)
     done = sum(r.status == "completed" for r in runs)
@@ -391,7 +403,8 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         "",
         "Leguizamón et al. 2016 (method.md §0) at the default resolution (5.3 µm, 3 levels), 55 m/s unless",
         "stated, translating erodents, eroded mass = mass of the removed particles, each run until its",
-        "erosion curve is steady with its 95 % interval within ± 50 % of the rate (`steady.early_stop`, `steady.early_stop_relative_ci`; before the sixteenth session at the first steady verdict), at most 400 impacts (cases/study/base.toml).",
+        "erosion curve is steady with its 95 % interval within ± 50 % of the rate (`steady.early_stop`, `steady.early_stop_relative_ci`; before the sixteenth session at the first steady verdict), "
+        + (f"at most {budget} impacts" if budget else "within the impact budget") + " (`erodent.impacts` of cases/study/base.toml).",
         "Impacts overlap, as in the study (erodent–erodent contact neglected): a sphere is launched every",
         "100 ns (`erodent.launch_interval`, about the 108 ns contact time), with no relaxation between",
         "impacts. On the coarse validation case this reproduces sequential impacts at 45° and 90° within",
@@ -442,7 +455,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = load_runs(study, Path(a.cases_dir))
     fig_dir = study / "figures"
     figs = make_figures(runs, fig_dir)
-    write_page(runs, figs, fig_dir, Path(a.page))
+    write_page(runs, figs, fig_dir, Path(a.page), impact_budget(Path(a.cases_dir)))
     print(f"study: {len(runs)} runs, {sum(r.completed for r in runs)} completed; figures {', '.join(figs) or 'none'};"
           f" page {a.page}", file=sys.stderr)
     return 0
