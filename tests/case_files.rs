@@ -103,7 +103,7 @@ fn built_in_quickstart_is_the_shipped_file() {
 
 /// The study's sweeps (`cases/study/*.toml`, run by `scripts/reproduce-study`): no case is run
 /// twice across them (postprocess/study.py merges shared runs), every case stops at its first
-/// steady verdict with its interval within ± 50 % or after its budget of 400 impacts, and the
+/// steady verdict with its interval within ± 50 % or after its budget of 600 impacts, and the
 /// first cases of each, as many as the script's first pass runs, are the issue's "first
 /// complete set".
 #[test]
@@ -128,7 +128,7 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
         for (i, c) in sweep.cases.into_iter().enumerate() {
             let st = &c.case.steady;
             assert!(
-                st.early_stop && st.early_stop_relative_ci == 0.5 && c.case.erodent.impacts == 400,
+                st.early_stop && st.early_stop_relative_ci == 0.5 && c.case.erodent.impacts == 600,
                 "{name}/{}",
                 c.name
             );
