@@ -234,7 +234,10 @@ pub struct Numerics {
     /// standard case (BENCHMARKS.md): 0.6 instead of 0.3 takes 18 % fewer steps per impact and
     /// moves restitution and peak force by < 0.02 %; 0.9 raised the mean peak force by 15 %.
     pub contact_cfl: f64,
-    /// Time-out of one impact, s, > 0 [1.0e-6].
+    /// Time-out of one impact, s, > 0 [1.0e-6]: a sphere still in contact, or not yet on a clear
+    /// way out, is taken away then (`timed_out` in impacts.csv, its `v_out` the velocity at
+    /// that moment). Spheres sliding along deep grooves (L-H) need up to 1.6 µs; a longer cap
+    /// changes their restitution, not the eroded mass (docs/study-findings.md, result 1).
     pub max_impact_time: f64,
     /// Longest duration of the damped relaxation phase after each impact, s, ≥ 0 [2.0e-7].
     pub relaxation_time: f64,
