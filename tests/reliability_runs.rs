@@ -504,8 +504,10 @@ fn sigkill_at_random_moments_then_resume_gives_the_uninterrupted_result() {
             matches!(child.try_wait(), Ok(None)) && child.kill().is_ok()
         };
         let code = wait_with_timeout(&mut child, "killed run", Duration::from_secs(60));
-        if killed_running {
-            assert_eq!(code, None, "a killed run has no exit code");
+        // The exit status decides whether the kill landed: a run can finish between the check
+        // that it is running and the signal (a zombie takes SIGKILL without complaint), and then
+        // it exits 0 like one that finished before the kill.
+        if killed_running && code.is_none() {
             landed += 1;
             if by_checkpoint {
                 after_checkpoint += 1;
