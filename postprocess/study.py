@@ -336,11 +336,14 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
                     continue
                 seen.add(row["series"])
                 n, ci = sp.num(row["exponent"]), sp.num(row["exponent_ci"])
+                # n_points counts the steady speeds (plot_velocity.py fits only those).
                 if not math.isfinite(n):
-                    # One speed so far: no exponent yet.
-                    parts.append(f"{row['series']}: {row['n_points']} speed(s) so far, no exponent yet")
+                    parts.append(f"{row['series']}: {row['n_points']} steady speed(s) so far, no exponent yet")
                     continue
-                parts.append(f"{row['series']}: n = {n:.3g} ± {ci:.2g} ({row['n_points']} speeds)")
+                if not math.isfinite(ci):
+                    parts.append(f"{row['series']}: n = {n:.3g} from 2 steady speeds (no interval yet)")
+                    continue
+                parts.append(f"{row['series']}: n = {n:.3g} ± {ci:.2g} ({row['n_points']} steady speeds)")
                 if "set B" in row["series"] or "set C" in row["series"]:
                     if math.isfinite(ci):
                         ok.append(abs(n - 2.35) <= ci)
