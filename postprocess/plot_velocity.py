@@ -13,8 +13,8 @@ drawn hollow and left out of the fit: its rate belongs to an erosion curve that 
 yet (incubation), so it is not the steady rate the power law describes.
 
 Writes OUT.png and OUT.csv: one row per plotted point (series, velocity, erosion rate and its
-95 % interval, the fitted rate at that velocity, whether the case was steady) with the series' fit repeated on every row
-(exponent, exponent_ci, confidence, prefactor, n_points, r2). The fits are also printed on
+95 % interval, the fitted rate at that velocity, whether the case was steady) with the series'
+fit repeated on every row (exponent, exponent_ci, confidence, prefactor, n_points, r2). The fits are also printed on
 stdout, one line per series.
 """
 
@@ -52,12 +52,13 @@ def main(argv: list[str] | None = None) -> int:
         steady = np.array([r.get("steady", "true") == "true" for r in g])
         fit = sp.power_law_fit(v[steady], rate[steady], a.confidence)
         pos = np.isfinite(rate) & (rate > 0)
+        fitted_pts = pos & steady  # the points the fit uses (power_law_fit drops rate <= 0 itself)
         if (~pos).any():
             print(f"{label}: {int((~pos).sum())} point(s) with erosion rate <= 0 left out of the fit and the plot",
                   file=sys.stderr)
         # Error bars clipped so that they stay on the positive side of a log axis.
         lo = np.minimum(np.nan_to_num(ci), 0.999 * rate)
-        for shown, face in ((pos & steady, f"C{i}"), (pos & ~steady, "none")):
+        for shown, face in ((fitted_pts, f"C{i}"), (pos & ~steady, "none")):
             if shown.any():
                 ax.errorbar(v[shown], rate[shown], yerr=[lo[shown], np.nan_to_num(ci)[shown]], fmt="o", ms=5,
                             capsize=3, color=f"C{i}", mfc=face)
@@ -66,8 +67,8 @@ def main(argv: list[str] | None = None) -> int:
                   " and left out of the fit", file=sys.stderr)
         n, dn = fit["exponent"], fit["exponent_ci"]
         fitted = fit["prefactor"] * v ** n if math.isfinite(n) else np.full_like(v, math.nan)
-        if math.isfinite(n) and (pos & steady).sum() >= 2:
-            vv = np.geomspace(v[pos & steady].min(), v[pos & steady].max(), 50)
+        if math.isfinite(n) and fitted_pts.sum() >= 2:
+            vv = np.geomspace(v[fitted_pts].min(), v[fitted_pts].max(), 50)
             ci_text = f" ± {dn:.2f}" if math.isfinite(dn) else ""
             ax.plot(vv, fit["prefactor"] * vv ** n, "-", color=f"C{i}", label=f"{label}: n = {n:.3f}{ci_text}")
         else:

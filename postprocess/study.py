@@ -101,13 +101,17 @@ class Run:
         return d2 is not None and d3 is not None and math.isclose(d2, ORIGINAL[0]) and math.isclose(d3, ORIGINAL[1])
 
 
+def base_case(cases_dir: Path) -> dict:
+    """The study's base case (cases_dir/base.toml) as a table; empty when it cannot be read."""
+    try:
+        return tomllib.loads((cases_dir / "base.toml").read_text())
+    except (OSError, tomllib.TOMLDecodeError):
+        return {}
+
+
 def material_defaults(cases_dir: Path) -> dict:
     """D2, D3 of the base case's material file (what a case without an override ran with)."""
-    base = cases_dir / "base.toml"
-    try:
-        mat = tomllib.loads(base.read_text()).get("target", {}).get("material", "ti-6al-4v")
-    except (OSError, tomllib.TOMLDecodeError):
-        mat = "ti-6al-4v"
+    mat = base_case(cases_dir).get("target", {}).get("material", "ti-6al-4v")
     for root in (cases_dir, *cases_dir.resolve().parents):
         f = root / "materials" / f"{mat}.toml"
         if f.is_file():
@@ -118,8 +122,8 @@ def material_defaults(cases_dir: Path) -> dict:
 def impact_budget(cases_dir: Path) -> int | None:
     """`erodent.impacts` of the study's base case: the budget of a run that does not become steady."""
     try:
-        return int(tomllib.loads((cases_dir / "base.toml").read_text())["erodent"]["impacts"])
-    except (OSError, KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        return int(base_case(cases_dir)["erodent"]["impacts"])
+    except (KeyError, TypeError, ValueError):
         return None
 
 
@@ -341,7 +345,7 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
                     parts.append(f"{row['series']}: {row['n_points']} steady speed(s) so far, no exponent yet")
                     continue
                 if not math.isfinite(ci):
-                    parts.append(f"{row['series']}: n = {n:.3g} from 2 steady speeds (no interval yet)")
+                    parts.append(f"{row['series']}: n = {n:.3g} from {row['n_points']} steady speeds (no interval yet)")
                     continue
                 parts.append(f"{row['series']}: n = {n:.3g} ± {ci:.2g} ({row['n_points']} steady speeds)")
                 if "set B" in row["series"] or "set C" in row["series"]:
