@@ -272,6 +272,18 @@ pub struct Numerics {
     /// clipped at this multiple of the pair's jump |qⱼ − qᵢ|, ≥ 0; 0 = central traction only
     /// \[1.0\]. A plane wave at 20 particles per wavelength lags by 0.56 % with 1, by 1.8 % with 0.
     pub stress_reconstruction: f64,
+    /// Multi-rate stepping (solver::multirate): refinement level l steps at 2ˡ times the finest
+    /// level's Δt, its own acoustic limit, with nested kick–drift–kick by pair class, so the
+    /// coarse levels cost less per unit of simulated time. Not with `ale_shift` > 0. Not
+    /// physics-neutral: see BENCHMARKS.md "Multi-rate stepping" for its validation \[false\].
+    /// Written to a run's `case.toml` only when true.
+    #[serde(skip_serializing_if = "is_false")]
+    pub multirate: bool,
+}
+
+/// `!b` (serde's `skip_serializing_if` for keys written only when set).
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Numerics {
@@ -299,6 +311,7 @@ impl Default for Numerics {
             ale_distortion: crate::solver::DEFAULT_ALE.distortion,
             threads: 0,
             stress_reconstruction: crate::solver::DEFAULT_CURVATURE_CLIP,
+            multirate: false,
         }
     }
 }
@@ -466,7 +479,12 @@ pub(crate) fn resolve_table(
 /// The schema as a table: every key of a resolved case with its default value.
 fn schema() -> toml::Table {
     // A derived `Serialize` of plain numbers, strings and booleans cannot fail.
-    toml::Table::try_from(ResolvedCase::default()).unwrap_or_default()
+    let mut t = toml::Table::try_from(ResolvedCase::default()).unwrap_or_default();
+    // Keys written only when set (`skip_serializing_if`) are in the schema all the same.
+    if let Some(toml::Value::Table(n)) = t.get_mut("numerics") {
+        n.insert("multirate".into(), toml::Value::Boolean(false));
+    }
+    t
 }
 
 /// Rejects keys that are not in the schema (below `material`, anything goes).

@@ -190,6 +190,9 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
         return err("numerics.ale_shift", format!("must be in [0, 0.5], got {}", fmt_num(n.ale_shift)));
     }
     positive(file, "numerics.ale_distortion", n.ale_distortion)?;
+    if n.multirate && n.ale_shift > 0.0 {
+        return err("numerics.multirate", "cannot be combined with numerics.ale_shift > 0 (the ALE remap is single-rate)".into());
+    }
     non_negative(file, "numerics.stress_reconstruction", n.stress_reconstruction)?;
 
     // [steady]

@@ -278,15 +278,17 @@ impl Simulation {
             if let Some(reason) = self.energy_gain() {
                 return self.fail(obs, reason);
             }
-            self.session.steps += 1;
-            self.session.particle_steps += n;
-            self.state.steps_since_frame += 1;
+            // A multi-rate cycle counts its fine substeps (the steps of the finest level).
+            let substeps = info.substeps.max(1);
+            self.session.steps += u64::from(substeps);
+            self.session.particle_steps += n * f64::from(substeps);
+            self.state.steps_since_frame += u64::from(substeps);
             let interval = self.case.numerics.output_interval;
             if interval > 0 && self.state.steps_since_frame >= interval {
                 obs.on_frame_due(self)?;
                 self.state.steps_since_frame = 0;
             }
-            let finished = self.advance_phase(info.dt);
+            let finished = self.advance_phase(info.dt, substeps);
             obs.on_step(self, &info)?;
             if finished {
                 if interval == 0 {
@@ -387,11 +389,11 @@ impl Simulation {
     /// Updates the phases of the impacts in progress after a step and ends the oldest one once
     /// it is over; returns `true` when an impact ended (at most one per step: a later impact
     /// that is over waits for the next step).
-    fn advance_phase(&mut self, dt: f64) -> bool {
+    fn advance_phase(&mut self, dt: f64, substeps: u32) -> bool {
         let overlap = self.case.erodent.launch_interval > 0.0;
         let mut oldest_over = false;
         for k in 0..self.state.in_flight.len() {
-            let over = self.advance_impact(k, overlap, dt);
+            let over = self.advance_impact(k, overlap, dt, substeps);
             oldest_over |= k == 0 && over;
         }
         if oldest_over {
@@ -402,7 +404,8 @@ impl Simulation {
 
     /// Updates the phase of the `k`-th impact in progress after a step of `dt`; returns whether
     /// it is over.
-    fn advance_impact(&mut self, k: usize, overlap: bool, dt: f64) -> bool {
+    fn advance_impact(&mut self, k: usize, overlap: bool, dt: f64, substeps: u32) -> bool {
+        let substeps = u64::from(substeps);
         let numerics = &self.case.numerics;
         let w = &mut self.state.world;
         let cur = &mut self.state.in_flight[k];
@@ -411,9 +414,9 @@ impl Simulation {
                 let Some(e) = w.erodents.iter().position(|e| e.impact == cur.index) else { return false };
                 let (sp, c) = (&w.erodents[e].sphere, w.erodents[e].contact);
                 if cur.recorder.contact_start.is_none() && c.contacts == 0 {
-                    cur.steps[0] += 1;
+                    cur.steps[0] += substeps;
                 } else {
-                    cur.steps[1] += 1;
+                    cur.steps[1] += substeps;
                 }
                 let z_low = sp.position.z - sp.radius;
                 if c.contacts > 0 {
@@ -429,7 +432,7 @@ impl Simulation {
                     c.contacts > 0,
                 );
                 if cur.recorder.contact_start.is_some() && c.contacts == 0 {
-                    cur.free_steps += 1;
+                    cur.free_steps += substeps as u32;
                 } else {
                     cur.free_steps = 0;
                 }
@@ -453,7 +456,7 @@ impl Simulation {
             }
             Phase::Left => true,
             Phase::Relax { until, quiet_since } => {
-                cur.steps[2] += 1;
+                cur.steps[2] += substeps;
                 let fraction = numerics.relaxation_energy_fraction;
                 let mut settled = false;
                 if fraction > 0.0 {

@@ -227,6 +227,7 @@ pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
         geometry_tolerance: case.numerics.geometry_tolerance,
         curvature_clip: case.numerics.stress_reconstruction,
         ale: crate::solver::ale::AleParams { shift: case.numerics.ale_shift, distortion: case.numerics.ale_distortion },
+        multirate: case.numerics.multirate,
         ..Default::default()
     }
 }

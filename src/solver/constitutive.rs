@@ -2,6 +2,7 @@
 //! point update (EOS pressure `p = a²(ρ − ρ₀)`, Jaumann-rate radial return, damage) per
 //! particle, in parallel (architecture.md: material code is pure and knows no particles).
 
+use super::multirate::MAX_CLASSES;
 use crate::material::{Constitutive, ConstitutiveError, Material, PointInput};
 use crate::math::{Mat3, SymTensor3};
 use crate::particles::{Particles, PlasticState};
@@ -20,9 +21,25 @@ pub(super) fn update_stresses(
     plastic_inc: &mut Vec<f64>,
 ) -> Result<f64, (usize, ConstitutiveError)> {
     let n = p.len();
+    update_rows(material, n, &[dt; MAX_CLASSES], grad, p, errors, plastic_inc)
+}
+
+/// [`update_stresses`] for the first `rows` particles, particle i over the step of its level,
+/// `dt_of_level[lᵢ]` (`2ˡ Δt` in a multi-rate substep, [`super::multirate`]); the others keep
+/// their state and book no plastic work.
+pub(super) fn update_rows(
+    material: &Material,
+    rows: usize,
+    dt_of_level: &[f64; MAX_CLASSES],
+    grad: &[Mat3],
+    p: &mut Particles,
+    errors: &mut Vec<Option<ConstitutiveError>>,
+    plastic_inc: &mut Vec<f64>,
+) -> Result<f64, (usize, ConstitutiveError)> {
+    let n = p.len();
     errors.resize(n, None);
     plastic_inc.resize(n, 0.0);
-    let Particles { mass, volume, void_volume, density, pressure, stress_dev, plastic, .. } = p;
+    let Particles { mass, volume, void_volume, density, pressure, stress_dev, plastic, level, .. } = p;
     density
         .par_iter_mut()
         .zip(pressure.par_iter_mut())
@@ -32,6 +49,12 @@ pub(super) fn update_stresses(
         .zip(plastic_inc.par_iter_mut())
         .enumerate()
         .for_each(|(i, (((((rho, pr), sd), pl), err), winc))| {
+            if i >= rows {
+                *err = None;
+                *winc = 0.0;
+                return;
+            }
+            let dt = dt_of_level[level[i] as usize];
             *rho = mass[i] / (volume[i] - void_volume[i]);
             let l = grad[i];
             let input =

@@ -43,6 +43,7 @@
 //! mirror slot); pass B sums each row's slots in CSR order. The same float is added and subtracted, so momentum
 //! is conserved to round-off and results do not depend on the thread count.
 
+use super::multirate::MAX_CLASSES;
 use super::pair_lanes::{pack, Lanes, Record};
 use crate::geometry::Geometry;
 use crate::math::{Mat3, SymTensor3, Vec3};
@@ -94,8 +95,23 @@ pub fn stress_gradients_into(
     minv: &[Mat3],
     out: &mut Vec<StressGradient>,
 ) {
+    stress_gradient_rows_into(geom, nb, p, s, volume, minv, p.len(), out);
+}
+
+/// [`stress_gradients_into`] for rows `0..rows` only (the others keep their values).
+#[allow(clippy::too_many_arguments)]
+fn stress_gradient_rows_into(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    p: &[f64],
+    s: &[SymTensor3],
+    volume: &[f64],
+    minv: &[Mat3],
+    rows: usize,
+    out: &mut Vec<StressGradient>,
+) {
     out.resize(p.len(), [Vec3::zeros(); 7]);
-    out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, g)| {
+    out[..rows].par_iter_mut().enumerate().with_min_len(64).for_each(|(i, g)| {
         if geom.boundary_area[i] > 0.0 {
             // Surface particles take no curvature correction (see the module docs).
             *g = [Vec3::zeros(); 7];
@@ -208,21 +224,38 @@ pub(super) fn pair_scalar(
 /// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair). Where the CPU
 /// has AVX2 the pairs of a row go four at a time through [`super::pair_lanes`] (bitwise
 /// [`pair_scalar`]; `records` is its scratch), elsewhere one by one through [`pair_scalar`].
+#[allow(clippy::too_many_arguments)]
 pub(super) fn pair_forces_into(
     inp: &FluxInput<'_>,
     geom: &Geometry,
     nb: &NeighbourCsr,
+    rows: usize,
     s_corr: &mut Vec<Mat3>,
     records: &mut Vec<Record>,
     pair_force: &mut Vec<Vec3>,
     pair_power: &mut Vec<[f64; 2]>,
 ) {
     let n = inp.x.len();
+    let far = far_end(nb, rows);
     s_corr.resize(n, Mat3::zeros());
-    s_corr.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, m)| {
+    s_corr[..far].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, m)| {
         *m = inp.s[i].to_matrix() * inp.minv[i].transpose();
     });
-    pair_forces_with(Lanes::detect(), inp, geom, nb, s_corr, records, pair_force, pair_power);
+    pair_forces_with(Lanes::detect(), inp, geom, nb, rows, far, s_corr, records, pair_force, pair_power);
+}
+
+/// One past the largest particle index that rows `0..rows` reach (their sorted rows' last
+/// slots): the particles whose `sᵢMᵢ⁻ᵀ` and records pass A reads; `n` for every row.
+fn far_end(nb: &NeighbourCsr, rows: usize) -> usize {
+    let n = nb.n();
+    if rows >= n {
+        return n;
+    }
+    (0..rows)
+        .filter_map(|i| nb.range(i).last().map(|s| nb.index[s] as usize + 1))
+        .max()
+        .unwrap_or(0)
+        .max(rows)
 }
 
 /// [`pair_forces_into`] with the given kind of lanes (every kind gives the same bits).
@@ -232,6 +265,8 @@ fn pair_forces_with(
     inp: &FluxInput<'_>,
     geom: &Geometry,
     nb: &NeighbourCsr,
+    rows: usize,
+    far: usize,
     s_corr: &[Mat3],
     records: &mut Vec<Record>,
     pair_force: &mut Vec<Vec3>,
@@ -241,14 +276,14 @@ fn pair_forces_with(
     if lanes.uses_records() {
         records.resize(n, Record::default());
         let area = &geom.boundary_area;
-        records.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, r)| *r = pack(inp, s_corr, area, i));
+        records[..far].par_iter_mut().enumerate().with_min_len(256).for_each(|(i, r)| *r = pack(inp, s_corr, area, i));
     }
     let records = &*records;
     pair_force.resize(nb.index.len(), Vec3::zeros());
     pair_power.resize(nb.index.len(), [0.0; 2]);
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
-    (0..n).into_par_iter().with_min_len(64).for_each(|i| {
+    (0..rows).into_par_iter().with_min_len(64).for_each(|i| {
         // SAFETY: row i writes only its own slots, and the mirrors of its upper slots, which
         // are lower slots of other rows that those rows skip (below and in `row`).
         unsafe { lanes.row(inp, geom, nb, s_corr, i, &pf, &pp, records) };
@@ -306,9 +341,30 @@ pub fn internal_forces_into(
     scratch: &mut FluxScratch,
     force: &mut Vec<Vec3>,
 ) -> [f64; 2] {
+    pair_forces_of_rows(geom, nb, p, l, minv, opts, p.len(), scratch);
+    force.resize(p.len(), Vec3::zeros());
+    gather_forces_into(nb, &scratch.pair_force, force);
+    let pw = &scratch.pair_power;
+    crate::par::chunked_sum2(pw.len(), |s| pw[s])
+}
+
+/// Stress gradients (when κ > 0) and pass A of rows `0..rows`: the pair forces and powers of
+/// their upper slots and the mirrors; the other rows' slots keep their values.
+#[allow(clippy::too_many_arguments)]
+fn pair_forces_of_rows(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    p: &crate::particles::Particles,
+    l: &[Mat3],
+    minv: &[Mat3],
+    opts: FluxOptions,
+    rows: usize,
+    scratch: &mut FluxScratch,
+) {
     let kap = opts.curvature_clip;
     if kap > 0.0 {
-        stress_gradients_into(geom, nb, &p.pressure, &p.stress_dev, &p.volume, minv, &mut scratch.stress_grad);
+        let sg = &mut scratch.stress_grad;
+        stress_gradient_rows_into(geom, nb, &p.pressure, &p.stress_dev, &p.volume, minv, rows, sg);
     }
     let inp = FluxInput {
         x: &p.position,
@@ -328,15 +384,59 @@ pub fn internal_forces_into(
         &inp,
         geom,
         nb,
+        rows,
         &mut scratch.s_corr,
         &mut scratch.records,
         &mut scratch.pair_force,
         &mut scratch.pair_power,
     );
-    force.resize(p.len(), Vec3::zeros());
-    gather_forces_into(nb, &scratch.pair_force, force);
+}
+
+/// The flux stage of a multi-rate substep ([`super::multirate`]): pass A over the rows of the
+/// levels `≤ top` whose steps end now (`rows` of them, stored first), then pass B per pair class
+/// `c = min(lᵢ, lⱼ)`: `class_force[i][c] = Σ_{slots of class c} F[s]` for every class `c ≤ top`
+/// (zero above), each in slot order; class 0 also into `force`. Returns the powers of each class's pairs
+/// (`[Σ −F_Riemann·Δu, Σ −Fᶜ·Δu]` over the upper slots of the rows of level c, W), fixed order.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn class_forces_into(
+    geom: &Geometry,
+    nb: &NeighbourCsr,
+    p: &crate::particles::Particles,
+    l: &[Mat3],
+    minv: &[Mat3],
+    opts: FluxOptions,
+    row_start: &[usize],
+    top: usize,
+    scratch: &mut FluxScratch,
+    force: &mut Vec<Vec3>,
+    class_force: &mut Vec<[Vec3; MAX_CLASSES]>,
+) -> [[f64; 2]; MAX_CLASSES] {
+    let n = p.len();
+    let rows = row_start[top + 1];
+    pair_forces_of_rows(geom, nb, p, l, minv, opts, rows, scratch);
+    force.resize(n, Vec3::zeros());
+    class_force.resize(n, [Vec3::zeros(); MAX_CLASSES]);
+    let pf = &scratch.pair_force;
+    let level = &p.level;
+    force.par_iter_mut().zip(class_force.par_iter_mut()).enumerate().with_min_len(64).for_each(|(i, (f, cf))| {
+        let mut acc = [Vec3::zeros(); MAX_CLASSES];
+        let li = level[i] as usize;
+        for s in nb.range(i) {
+            let c = li.min(level[nb.index[s] as usize] as usize);
+            if c <= top {
+                acc[c] += pf[s];
+            }
+        }
+        *f = acc[0];
+        *cf = acc;
+    });
     let pw = &scratch.pair_power;
-    crate::par::chunked_sum2(pw.len(), |s| pw[s])
+    let mut power = [[0.0; 2]; MAX_CLASSES];
+    for (c, pc) in power.iter_mut().enumerate().take(top + 1) {
+        let (a, b) = (nb.ptr[row_start[c]] as usize, nb.ptr[row_start[c + 1]] as usize);
+        *pc = crate::par::chunked_sum2(b - a, |s| pw[a + s]);
+    }
+    power
 }
 
 #[cfg(test)]
@@ -419,7 +519,7 @@ mod tests {
             };
             let run = |lanes: Lanes| {
                 let (mut rec, mut f, mut pw) = (Vec::new(), Vec::new(), Vec::new());
-                pair_forces_with(lanes, &inp, &geom, &nb, &s_corr, &mut rec, &mut f, &mut pw);
+                pair_forces_with(lanes, &inp, &geom, &nb, n, n, &s_corr, &mut rec, &mut f, &mut pw);
                 let bits: Vec<u64> = f
                     .iter()
                     .flat_map(|v| [v.x, v.y, v.z])

@@ -27,6 +27,7 @@ pub mod fluxes;
 mod geometry_refresh;
 mod integrator;
 pub mod kinematics;
+mod multirate;
 mod outcome;
 mod pair_lanes;
 mod params;
@@ -363,6 +364,11 @@ impl Solver {
         global_damping: f64,
         factor: f64,
     ) -> Result<StepInfo, StepError> {
+        if self.params.multirate {
+            if let Some(top) = multirate::top_class(&world.particles) {
+                return self.advance_cycle(world, global_damping, factor, top);
+            }
+        }
         // dt · 1 is dt exactly, so factor 1 is bitwise the unscaled step.
         let dt = self.stable_dt(world) * factor;
         self.step_damped(world, dt, global_damping)
@@ -376,7 +382,7 @@ impl Solver {
 
     /// [`Solver::step`] with mass-proportional damping `−c mᵢ uᵢ` everywhere, `c` in 1/s.
     pub fn step_damped(&mut self, world: &mut World, dt: f64, global_damping: f64) -> Result<StepInfo, StepError> {
-        let mut info = StepInfo { dt, ..Default::default() };
+        let mut info = StepInfo { dt, substeps: 1, ..Default::default() };
         let mut timer = StageTimer::start();
         let (gravity, rotation) = (self.params.gravity, self.contact.rotation);
         // 1. Half kick, ALE shift velocities (from the last step's geometry), drift.
@@ -459,6 +465,22 @@ impl Solver {
         info.removed = removal::remove_failed(self, world)? as u32;
         timer.lap(&mut self.times.removal);
         Ok(info)
+    }
+
+    /// Keeps the per-particle values a multi-rate substep reuses for the rows it does not
+    /// update (velocity gradients, corrections, stress gradients) of the particles with
+    /// `keep[i]` (after a removal); a single-rate step recomputes them all.
+    pub(crate) fn retain_held_rows(&mut self, keep: &[bool]) {
+        let ws = &mut self.ws;
+        if ws.grad.len() == keep.len() {
+            crate::particles::retain_field(&mut ws.grad, keep);
+        }
+        if ws.minv.len() == keep.len() {
+            crate::particles::retain_field(&mut ws.minv, keep);
+        }
+        if ws.flux.stress_grad.len() == keep.len() {
+            crate::particles::retain_field(&mut ws.flux.stress_grad, keep);
+        }
     }
 
     /// Keeps the ALE reference offsets of the particles with `keep[i]` (after a removal).

@@ -8,8 +8,11 @@ use serde::{Deserialize, Serialize};
 /// Diagnostics of one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepInfo {
-    /// Step size (s).
+    /// Step size (s): with multi-rate stepping, the cycle's length.
     pub dt: f64,
+    /// Fine substeps the step took: 1, or a multi-rate cycle's `2^{l_max}`
+    /// ([`super::multirate`]); 0 in a `Default` value.
+    pub substeps: u32,
     /// Particles in contact.
     pub contacts: u32,
     /// Largest penalty overlap δ (m).

@@ -71,6 +71,10 @@ pub struct SolverParams {
     /// |βᵢⱼ| ≥ 0.087 Δx² and the (2,0,0) pairs, whose supports overlap by a 0.1Δx sliver,
     /// 0.030–0.057 Δx², so a particle held only by such slivers is detached.
     pub connection_area_fraction: f64,
+    /// Multi-rate stepping ([`super::multirate`]): refinement level l steps at `2ˡ Δt` (nested
+    /// kick–drift–kick by pair class `min(lᵢ, lⱼ)`), a cycle of `2^{l_max}` substeps per
+    /// [`super::Solver::advance`]. Default false (every level at the finest level's Δt).
+    pub multirate: bool,
 }
 
 impl Default for SolverParams {
@@ -88,6 +92,7 @@ impl Default for SolverParams {
             velocity_constraint: Vec3::new(1.0, 1.0, 1.0),
             ale: DEFAULT_ALE,
             connection_area_fraction: 0.07,
+            multirate: false,
         }
     }
 }

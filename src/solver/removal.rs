@@ -144,6 +144,10 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
     let beside: Vec<bool> = (0..p.len()).filter(|&i| keep[i]).map(|i| beside[i]).collect();
     world.particles.retain(keep);
     crate::particles::retain_field(&mut world.acceleration, keep);
+    for a in world.class_acceleration.iter_mut() {
+        crate::particles::retain_field(a, keep);
+    }
+    solver.retain_held_rows(keep);
     solver.weights.truncate(world.particles.len());
     solver.retain_ale_reference(keep);
     if !solver.refresh_after_removal(world, keep) {

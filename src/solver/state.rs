@@ -61,8 +61,17 @@ pub struct World {
     /// datasets beside the world's JSON (`io::checkpoint`).
     #[serde(skip)]
     pub particles: Particles,
-    /// Accelerations aᵢ of the last force evaluation (m/s²).
+    /// Accelerations aᵢ of the last force evaluation (m/s²); with multi-rate stepping, those
+    /// of class 0 (the pairs with a finest-level partner, contact and body forces).
     pub acceleration: Vec<Vec3>,
+    /// Multi-rate stepping ([`super::multirate`]): the accelerations of pair classes 1, 2, …
+    /// at their last evaluation (m/s²), per particle; empty in single-rate runs.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub class_acceleration: Vec<Vec<Vec3>>,
+    /// Multi-rate stepping: the support's reaction from pair classes 1, 2, … at their last
+    /// evaluation (N); empty in single-rate runs.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub class_support_force: Vec<Vec3>,
     /// The erodents in flight, in launch order: at most one with sequential impacts, several
     /// when impacts overlap (`erodent.launch_interval`; erodent–erodent contact is neglected,
     /// as in the study).

@@ -16,8 +16,10 @@ pub struct Workspace {
     pub(super) minv: Vec<Mat3>,
     /// Fluxes: stress gradients, per-slot pair forces and powers.
     pub(super) flux: FluxScratch,
-    /// Internal + body + contact force per particle (N).
+    /// Internal + body + contact force per particle (N); with multi-rate stepping, class 0's.
     pub(super) force: Vec<Vec3>,
+    /// Multi-rate stepping: the internal force of each pair class per particle (N).
+    pub(super) class_force: Vec<[Vec3; super::multirate::MAX_CLASSES]>,
     /// Contact: candidate particles, forces of the particles in contact, their new springs.
     pub(super) contact: ContactScratch,
     /// Constitutive update: per-particle error and plastic work increment.
