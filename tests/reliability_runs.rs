@@ -597,3 +597,33 @@ fn sigterm_stops_with_exit_0_a_running_status_and_a_checkpoint_that_resumes() {
     let text = read(&out.join("impacts.csv"));
     assert_eq!(text, reference_csv, "impacts.csv after SIGTERM + resume differs from the uninterrupted run");
 }
+
+#[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
+fn a_multirate_run_stopped_after_an_impact_and_resumed_equals_the_uninterrupted_run() {
+    // Multi-rate stepping carries per-class accelerations and support reactions between
+    // cycles; the checkpoint (written at cycle ends) must carry them for `--resume` to stay
+    // bitwise. erosion-20 (two levels) with numerics.multirate = true, 3 impacts.
+    let dir = scratch("multirate-resume");
+    let base = read(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/tests/erosion-20.toml")));
+    assert!(base.contains("[numerics]\n"), "erosion-20.toml has a [numerics] table");
+    let case = dir.join("erosion-mr.toml");
+    std::fs::write(&case, base.replace("[numerics]\n", "[numerics]\nmultirate = true\n")).expect("case");
+    let (reference, resumed) = (dir.join("reference"), dir.join("resumed"));
+    let (code, err) = fvpm(&["run", &s(&case), "--out", &s(&reference), "--impacts", "3", "--threads", "2", "-q"]);
+    assert_eq!(code, Some(0), "reference: {err}");
+    let (code, err) = fvpm(&["run", &s(&case), "--out", &s(&resumed), "--impacts", "1", "--threads", "1", "-q"]);
+    assert_eq!(code, Some(0), "first impact: {err}");
+    let args = ["run", &s(&case), "--out", &s(&resumed), "--impacts", "3", "--resume", "--threads", "2", "-q"];
+    let (code, err) = fvpm(&args);
+    assert_no_panic("resume", &err);
+    assert_eq!(code, Some(0), "resume: {err}");
+    let (_, json) = read_checkpoint(&resumed.join("checkpoint.h5")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(json.contains("class_acceleration"), "the checkpoint carries the class accelerations");
+    assert_same_results("multi-rate, resumed vs uninterrupted", &resumed, &reference, false);
+    let (a, b) = (read_summary(&resumed).expect("summary"), read_summary(&reference).expect("summary"));
+    assert_eq!((a.n_impacts, a.steps, a.eroded_mass_kg.to_bits()), (b.n_impacts, b.steps, b.eroded_mass_kg.to_bits()));
+}

@@ -43,3 +43,24 @@ fn rigid_sphere_on_elastic_block_contact_time_and_peak_force_match_hertz() {
     assert!(rel_f.abs() < 0.03, "peak force {fpeak} N vs Hertz {fmax} N: {rel_f:+.4} (tolerance 3 %)");
     assert!(e >= 0.95, "restitution {e:.3} < 0.95 for an elastic impact");
 }
+
+#[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
+fn multirate_stepping_keeps_the_hertz_contact_time_and_peak_force() {
+    // The same four-level block with level l stepped at 2ˡ Δt (the coarsest at 8Δt): the
+    // contact sits on the finest level, the pressure wave crosses all four.
+    let setup = HertzSetup { per_radius: 4.0, levels: 4, multirate: true, ..HertzSetup::default() };
+    let r = hertz_impact(&setup, "hertz-multirate");
+    let (t_c, tc, fpeak, fmax, e) = (r.t_c, r.tc_hertz, r.f_peak, r.f_hertz, r.restitution);
+    let (rel_t, rel_f) = (r.rel_t(), r.rel_f());
+    eprintln!("VERIFY name=hertz.multirate.contact_time measured={t_c:e} expected={tc:e} tolerance=0.03 unit=s cmp=rel_lt test=multirate_stepping_keeps_the_hertz_contact_time_and_peak_force");
+    eprintln!("VERIFY name=hertz.multirate.peak_force measured={fpeak:e} expected={fmax:e} tolerance=0.03 unit=N cmp=rel_lt test=multirate_stepping_keeps_the_hertz_contact_time_and_peak_force");
+    eprintln!("VERIFY name=hertz.multirate.restitution measured={e:e} expected=1 tolerance=0.95 unit=– cmp=ge test=multirate_stepping_keeps_the_hertz_contact_time_and_peak_force");
+    eprintln!("multirate Hertz: {} particles, {} steps", r.particles, r.steps);
+    assert!(rel_t.abs() < 0.03, "contact time {t_c:e} s vs Hertz {tc:e} s: {rel_t:+.4} (tolerance 3 %)");
+    assert!(rel_f.abs() < 0.03, "peak force {fpeak} N vs Hertz {fmax} N: {rel_f:+.4} (tolerance 3 %)");
+    assert!(e >= 0.95, "restitution {e:.3} < 0.95 for an elastic impact");
+}

@@ -191,7 +191,10 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     }
     positive(file, "numerics.ale_distortion", n.ale_distortion)?;
     if n.multirate && n.ale_shift > 0.0 {
-        return err("numerics.multirate", "cannot be combined with numerics.ale_shift > 0 (the ALE remap is single-rate)".into());
+        return err(
+            "numerics.multirate",
+            "cannot be combined with numerics.ale_shift > 0 (the ALE remap is single-rate)".into(),
+        );
     }
     non_negative(file, "numerics.stress_reconstruction", n.stress_reconstruction)?;
 

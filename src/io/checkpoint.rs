@@ -33,6 +33,8 @@
 //! | `geometry/boundary_area` | n | f64 | Aᵇ |
 //! | `geometry/arcs` | n | u32 | arcs at the last evaluation |
 //! | `geometry/ale_ref` | n × 3 or 0 × 3 | f64 | ALE reference offsets (none when shifting is off) |
+//! | `geometry/held_velocity_gradient`, `geometry/held_moment_inverse` | n × 9 | f64 | multi-rate runs only: L̃ᵢ and Mᵢ⁻¹ of each row's last evaluation (column-major) |
+//! | `geometry/held_stress_gradient` | n × 21 | f64 | multi-rate runs only: the seven stress gradients of each row's last evaluation |
 //!
 //! Version 2 added `void_volume` and books as eroded the whole mass of removed particles;
 //! version 1 checkpoints (eroded mass as ρ × lost domain volume) are refused, not converted.
@@ -182,6 +184,17 @@ pub fn write_checkpoint(
             write_1d(&g, "boundary_area", gs.boundary_area)?;
             write_1d(&g, "arcs", gs.arcs)?;
             write_vec3(&g, "ale_ref", gs.ale_ref)?;
+            if !gs.held_gradient.is_empty() {
+                write_rows(&g, "held_velocity_gradient", 9, gs.held_gradient.iter().flat_map(|m| m.iter().copied()))?;
+                write_rows(
+                    &g,
+                    "held_moment_inverse",
+                    9,
+                    gs.held_moment_inverse.iter().flat_map(|m| m.iter().copied()),
+                )?;
+                let sg = gs.held_stress_gradient.iter().flat_map(|g| g.iter().flat_map(|v| [v.x, v.y, v.z]));
+                write_rows(&g, "held_stress_gradient", 21, sg)?;
+            }
         }
         f.close()
     })
@@ -261,7 +274,24 @@ pub fn read_checkpoint_geometry(path: &Path) -> Result<Option<GeometryState>, Ch
     if ale_rows != 0 && ale_rows != n {
         return Err(r.shape_err("ale_ref", vec![ale_rows, 3], vec![n, 3]));
     }
+    // The multi-rate rows (absent in single-rate checkpoints and older builds' files).
+    let held = |name: &str, width: usize| -> Result<Vec<f64>, CheckpointError> {
+        if g.dataset(name).is_err() {
+            return Ok(Vec::new());
+        }
+        Ok(r.flat_rows(&g, name, Some(n), width)?.1)
+    };
+    let mat3 = |flat: Vec<f64>| flat.chunks_exact(9).map(crate::math::Mat3::from_column_slice).collect::<Vec<_>>();
+    let held_gradient = mat3(held("held_velocity_gradient", 9)?);
+    let held_moment_inverse = mat3(held("held_moment_inverse", 9)?);
+    let held_stress_gradient = held("held_stress_gradient", 21)?
+        .chunks_exact(21)
+        .map(|c| std::array::from_fn(|q| Vec3::new(c[3 * q], c[3 * q + 1], c[3 * q + 2])))
+        .collect();
     Ok(Some(GeometryState {
+        held_gradient,
+        held_moment_inverse,
+        held_stress_gradient,
         index: r.column(&g, "index", m)?,
         gamma_on: vec3("gamma_on", m)?,
         rel_ref: vec3("rel_ref", m)?,
@@ -271,6 +301,12 @@ pub fn read_checkpoint_geometry(path: &Path) -> Result<Option<GeometryState>, Ch
         ale_ref: vec3("ale_ref", ale_rows)?,
         ptr,
     }))
+}
+
+/// `rows × width` doubles from a row-major iterator.
+fn write_rows(g: &Group, name: &str, width: usize, data: impl Iterator<Item = f64>) -> Result<(), hdf5::Error> {
+    let flat: Vec<f64> = data.collect();
+    g.new_dataset::<f64>().shape((flat.len() / width, width)).create(name)?.write_raw(&flat)
 }
 
 /// `n × 3` doubles, one row per vector.
@@ -467,6 +503,7 @@ mod tests {
             boundary_area: vec![0.0, 1.5e-11, f64::MIN_POSITIVE],
             arcs: vec![7, 0, 12],
             ale_ref: Vec::new(),
+            ..Default::default()
         };
         write_checkpoint(&path, &random_particles(3, 2), "{}", Some(st.as_ref())).unwrap();
         let back = read_checkpoint_geometry(&path).unwrap().expect("a geometry group");

@@ -251,11 +251,7 @@ fn far_end(nb: &NeighbourCsr, rows: usize) -> usize {
     if rows >= n {
         return n;
     }
-    (0..rows)
-        .filter_map(|i| nb.range(i).last().map(|s| nb.index[s] as usize + 1))
-        .max()
-        .unwrap_or(0)
-        .max(rows)
+    (0..rows).filter_map(|i| nb.range(i).last().map(|s| nb.index[s] as usize + 1)).max().unwrap_or(0).max(rows)
 }
 
 /// [`pair_forces_into`] with the given kind of lanes (every kind gives the same bits).

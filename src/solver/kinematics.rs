@@ -32,16 +32,17 @@ pub fn velocity_gradient_into(
     out: &mut [Mat3],
     minv: &mut [Mat3],
 ) {
-    let rows = out.len();
+    let rows = 0..out.len();
     match volume_step {
-        Some(dt) => gradients::<true>(geom, nb, x, u, volume, rows, |_| dt, min_det, out, minv),
-        None => gradients::<false>(geom, nb, x, u, volume, rows, |_| 0.0, min_det, out, minv),
+        Some(dt) => gradients::<true>(geom, nb, x, u, volume, rows, dt, min_det, out, minv),
+        None => gradients::<false>(geom, nb, x, u, volume, rows, 0.0, min_det, out, minv),
     }
 }
 
-/// [`velocity_gradient_into`] for the first `rows` particles only (the rows whose step ends in
-/// a multi-rate substep, [`super::multirate`]), each row's volume advanced by its own step
-/// `dt_of(i)` (its level's `2ˡ Δt`) when `advance`; the other rows keep their values.
+/// [`velocity_gradient_into`] for the rows `rows` only (one level's rows in a multi-rate
+/// substep, [`super::multirate`]) with the velocity field `u` (that level's mean velocities
+/// over its step), the volumes advanced by `dt` (the level's step) when `advance`; the other
+/// rows keep their values.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn velocity_gradient_rows_into(
     geom: &Geometry,
@@ -49,21 +50,20 @@ pub(super) fn velocity_gradient_rows_into(
     x: &[Vec3],
     u: &[Vec3],
     volume: &mut [f64],
-    rows: usize,
+    rows: std::ops::Range<usize>,
     advance: bool,
-    dt_of: impl Fn(usize) -> f64 + Sync,
+    dt: f64,
     min_det: f64,
     out: &mut [Mat3],
     minv: &mut [Mat3],
 ) {
     match advance {
-        true => gradients::<true>(geom, nb, x, u, volume, rows, dt_of, min_det, out, minv),
-        false => gradients::<false>(geom, nb, x, u, volume, rows, dt_of, min_det, out, minv),
+        true => gradients::<true>(geom, nb, x, u, volume, rows, dt, min_det, out, minv),
+        false => gradients::<false>(geom, nb, x, u, volume, rows, dt, min_det, out, minv),
     }
 }
 
-/// The gradients of rows `0..rows`, with the volume update `Vᵢ ← Vᵢ + dt_of(i) dVᵢ/dt` when
-/// `ADVANCE`.
+/// The gradients of the rows `rows`, with the volume update `Vᵢ ← Vᵢ + Δt dVᵢ/dt` when `ADVANCE`.
 #[allow(clippy::too_many_arguments)]
 fn gradients<const ADVANCE: bool>(
     geom: &Geometry,
@@ -71,16 +71,18 @@ fn gradients<const ADVANCE: bool>(
     x: &[Vec3],
     u: &[Vec3],
     volume: &mut [f64],
-    rows: usize,
-    dt_of: impl Fn(usize) -> f64 + Sync,
+    rows: std::ops::Range<usize>,
+    dt: f64,
     min_det: f64,
     out: &mut [Mat3],
     minv: &mut [Mat3],
 ) {
     let avx2 = lanes_available();
-    let (out, minv, volume) = (&mut out[..rows], &mut minv[..rows], &mut volume[..rows]);
+    let first = rows.start;
+    let (out, minv, volume) = (&mut out[rows.clone()], &mut minv[rows.clone()], &mut volume[rows]);
     out.par_iter_mut().zip(minv.par_iter_mut()).zip(volume.par_iter_mut()).enumerate().for_each(
-        |(i, ((l, mi_out), vol))| {
+        |(k, ((l, mi_out), vol))| {
+            let i = first + k;
             let (mut lu, mut m, rate) = match avx2 {
                 // SAFETY: lanes_available() checked the CPU.
                 #[cfg(target_arch = "x86_64")]
@@ -88,7 +90,7 @@ fn gradients<const ADVANCE: bool>(
                 _ => row_sums::<ADVANCE>(geom, nb, x, u, i),
             };
             if ADVANCE {
-                *vol += dt_of(i) * rate;
+                *vol += dt * rate;
             }
             let inv2v = 0.5 / *vol;
             lu *= inv2v;

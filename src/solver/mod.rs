@@ -46,7 +46,7 @@ pub use workspace::Workspace;
 use crate::contact::ContactParams;
 use crate::geometry::Geometry;
 use crate::material::Material;
-use crate::math::Vec3;
+use crate::math::{Mat3, Vec3};
 use crate::neighbours::NeighbourSearch;
 use crate::particles::Particles;
 use geometry_refresh::Amortisation;
@@ -75,6 +75,14 @@ pub struct GeometryState {
     pub arcs: Vec<u32>,
     /// ALE reference offsets per particle, m (empty when shifting is off).
     pub ale_ref: Vec<Vec3>,
+    /// Multi-rate stepping ([`multirate`]): the velocity gradients L̃ᵢ (1/s), corrections Mᵢ⁻¹
+    /// and stress gradients (Pa/m) of the last evaluation of each row, which the substeps
+    /// that do not update a row reuse; empty in single-rate runs (they recompute every row).
+    pub held_gradient: Vec<Mat3>,
+    /// See [`GeometryState::held_gradient`].
+    pub held_moment_inverse: Vec<Mat3>,
+    /// See [`GeometryState::held_gradient`] (empty also without the curvature correction).
+    pub held_stress_gradient: Vec<fluxes::StressGradient>,
 }
 
 impl GeometryState {
@@ -89,6 +97,9 @@ impl GeometryState {
             boundary_area: &self.boundary_area,
             arcs: &self.arcs,
             ale_ref: &self.ale_ref,
+            held_gradient: &self.held_gradient,
+            held_moment_inverse: &self.held_moment_inverse,
+            held_stress_gradient: &self.held_stress_gradient,
         }
     }
 }
@@ -112,6 +123,12 @@ pub struct GeometryStateRef<'a> {
     pub arcs: &'a [u32],
     /// See [`GeometryState::ale_ref`].
     pub ale_ref: &'a [Vec3],
+    /// See [`GeometryState::held_gradient`].
+    pub held_gradient: &'a [Mat3],
+    /// See [`GeometryState::held_moment_inverse`].
+    pub held_moment_inverse: &'a [Mat3],
+    /// See [`GeometryState::held_stress_gradient`].
+    pub held_stress_gradient: &'a [fluxes::StressGradient],
 }
 
 /// The solver: material, parameters, neighbour search, geometry and scratch.
@@ -200,6 +217,10 @@ impl Solver {
             && self.amort.valid
             && self.amort.rel_ref.len() == nb.index.len()
             && self.geometry.gamma_on.len() == nb.index.len();
+        let n = nb.n();
+        let ws = &self.ws;
+        let held = self.params.multirate && ws.grad.len() == n && ws.minv.len() == n;
+        let sg = &ws.flux.stress_grad;
         valid.then_some(GeometryStateRef {
             ptr: &nb.ptr,
             index: &nb.index,
@@ -209,6 +230,9 @@ impl Solver {
             boundary_area: &self.geometry.boundary_area,
             arcs: &self.geometry.arcs,
             ale_ref: &self.ale_ref,
+            held_gradient: if held { &ws.grad } else { &[] },
+            held_moment_inverse: if held { &ws.minv } else { &[] },
+            held_stress_gradient: if held && sg.len() == n { sg } else { &[] },
         })
     }
 
@@ -227,6 +251,9 @@ impl Solver {
             && st.boundary_vector.len() == n
             && st.boundary_area.len() == n
             && st.arcs.len() == n
+            && [st.held_gradient.len(), st.held_moment_inverse.len(), st.held_stress_gradient.len()]
+                .iter()
+                .all(|&l| l == 0 || l == n)
             && ale_ok;
         if !fits {
             return false;
@@ -246,6 +273,13 @@ impl Solver {
         self.amort.prev_generation = self.neighbours.exact_generation();
         self.amort.valid = true;
         self.ale_ref = st.ale_ref;
+        if st.held_gradient.len() == n && st.held_moment_inverse.len() == n {
+            self.ws.grad = st.held_gradient;
+            self.ws.minv = st.held_moment_inverse;
+            if st.held_stress_gradient.len() == n {
+                self.ws.flux.stress_grad = st.held_stress_gradient;
+            }
+        }
         true
     }
 
@@ -480,6 +514,9 @@ impl Solver {
         }
         if ws.flux.stress_grad.len() == keep.len() {
             crate::particles::retain_field(&mut ws.flux.stress_grad, keep);
+        }
+        for x0 in ws.window_start.iter_mut().filter(|x0| x0.len() == keep.len()) {
+            crate::particles::retain_field(x0, keep);
         }
     }
 

@@ -120,6 +120,11 @@ impl Solver {
         let mut timer = super::outcome::StageTimer::start();
         let (gravity, rotation) = (self.params.gravity, self.contact.rotation);
         let (open, close) = (opening_class(k, top), closing_class(k, top));
+        // The positions at the start of each class step that begins (its mean velocities).
+        self.ws.window_start.resize(top, Vec::new());
+        for x0 in self.ws.window_start.iter_mut().take(open) {
+            x0.clone_from(&world.particles.position);
+        }
         opening_kick_and_drift(world, open, gravity, rotation, dt);
         timer.lap(&mut self.times.integrate);
         let nb_before = self.times.neighbours;
@@ -135,22 +140,35 @@ impl Solver {
         self.ws.grad.resize(n, crate::math::Mat3::zeros());
         self.ws.minv.resize(n, crate::math::Mat3::identity());
         let nb = self.neighbours.exact();
-        let level = &p.level;
-        // Level l's step: 2ˡ Δt (exact in floating point).
-        let dt_of = |i: usize| dt * weight(level[i] as usize);
-        super::kinematics::velocity_gradient_rows_into(
-            &self.geometry,
-            nb,
-            &p.position,
-            &p.velocity,
-            &mut p.volume,
-            rows,
-            refreshed.volumes_pending,
-            dt_of,
-            self.params.min_moment_det,
-            &mut self.ws.grad,
-            &mut self.ws.minv,
-        );
+        // Level c's rows over their step 2ᶜΔt (exact in floating point), with the mean velocities
+        // over that step, uᶜ = (x − x at the step's start)/2ᶜΔt (for c = 0 the velocity itself,
+        // which the drift applied): sampling the fine neighbours' velocities at one instant of a
+        // coarse step aliases their fast motion into the coarse stresses.
+        let ws = &mut self.ws;
+        for c in 0..=close {
+            let h = dt * weight(c);
+            let u = if c == 0 {
+                &p.velocity[..]
+            } else {
+                let x0 = &ws.window_start[c - 1];
+                ws.mean_velocity.resize(n, Vec3::zeros());
+                ws.mean_velocity.par_iter_mut().enumerate().for_each(|(i, m)| *m = (p.position[i] - x0[i]) / h);
+                &ws.mean_velocity[..]
+            };
+            super::kinematics::velocity_gradient_rows_into(
+                &self.geometry,
+                nb,
+                &p.position,
+                u,
+                &mut p.volume,
+                start[c]..start[c + 1],
+                refreshed.volumes_pending,
+                h,
+                self.params.min_moment_det,
+                &mut ws.grad,
+                &mut ws.minv,
+            );
+        }
         timer.lap(&mut self.times.kinematics);
         let dt_of_level: [f64; MAX_CLASSES] = std::array::from_fn(|l| dt * weight(l));
         let ws = &mut self.ws;
@@ -197,7 +215,16 @@ impl Solver {
             &mut info,
         );
         timer.lap(&mut self.times.contact);
-        closing_kick(world, &self.ws.force, &self.ws.class_force, close, self.params.velocity_constraint, gravity, rotation, dt);
+        closing_kick(
+            world,
+            &self.ws.force,
+            &self.ws.class_force,
+            close,
+            self.params.velocity_constraint,
+            gravity,
+            rotation,
+            dt,
+        );
         world.time = time;
         world.steps += 1;
         timer.lap(&mut self.times.integrate);

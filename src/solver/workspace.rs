@@ -18,6 +18,10 @@ pub struct Workspace {
     pub(super) flux: FluxScratch,
     /// Internal + body + contact force per particle (N); with multi-rate stepping, class 0's.
     pub(super) force: Vec<Vec3>,
+    /// Multi-rate stepping: the positions at the start of the current step of classes 1, 2, …,
+    /// and the mean velocities over a class step (scratch).
+    pub(super) window_start: Vec<Vec<Vec3>>,
+    pub(super) mean_velocity: Vec<Vec3>,
     /// Multi-rate stepping: the internal force of each pair class per particle (N).
     pub(super) class_force: Vec<[Vec3; super::multirate::MAX_CLASSES]>,
     /// Contact: candidate particles, forces of the particles in contact, their new springs.

@@ -17,6 +17,8 @@ pub struct HertzSetup {
     pub fine_width_radii: f64,
     pub penalty: f64,
     pub fixed_layers: u32,
+    /// Multi-rate stepping of the levels (`numerics.multirate`).
+    pub multirate: bool,
 }
 
 impl Default for HertzSetup {
@@ -29,6 +31,7 @@ impl Default for HertzSetup {
             fine_width_radii: 3.0,
             penalty: 100.0,
             fixed_layers: 1,
+            multirate: false,
         }
     }
 }
@@ -100,7 +103,7 @@ pub fn hertz_impact(s: &HertzSetup, name: &str) -> HertzResult {
          fine_depth = {fd:e}\nbuffer_layers = {buf}\nfixed_layers = {fixed}\n\
          [erodent]\ndiameter = {d:e}\ndensity = {rho_s:e}\nvelocity = {v0:e}\nangle_deg = 90.0\nfriction = 0.0\n\
          impacts = 1\nspot_diameter = 0.0\nstart_gap = {gap:e}\n\
-         [numerics]\npenalty_factor = {pen:e}\nmax_impact_time = 2.0e-5\nrelaxation_time = 0.0\n\
+         [numerics]\npenalty_factor = {pen:e}\nmax_impact_time = 2.0e-5\nrelaxation_time = 0.0\nmultirate = {mr}\n\
          [material.linear-hardening]\na = 1.0e13\n",
         levels = s.levels,
         buf = s.buffer_layers,
@@ -109,6 +112,7 @@ pub fn hertz_impact(s: &HertzSetup, name: &str) -> HertzResult {
         d = 2.0 * rs,
         gap = 0.02 * dmax,
         pen = s.penalty,
+        mr = s.multirate,
     );
     let mut case = fvpm::case::parse_case_str(&text, "hertz.toml").expect("case");
     case.target.fine_width = s.fine_width_radii * a;
