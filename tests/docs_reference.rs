@@ -62,6 +62,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("numerics.ale_distortion", "– (fraction of Δx)"),
     ("numerics.threads", "–"),
     ("numerics.stress_reconstruction", "– (of the pair jump)"),
+    ("numerics.multirate", "–"),
     ("steady.min_impacts", "impacts"),
     ("steady.min_eroded_particles", "particles (ρ₀Δx³)"),
     ("steady.early_stop", "–"),

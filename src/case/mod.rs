@@ -276,14 +276,7 @@ pub struct Numerics {
     /// level's Δt, its own acoustic limit, with nested kick–drift–kick by pair class, so the
     /// coarse levels cost less per unit of simulated time. Not with `ale_shift` > 0. Not
     /// physics-neutral: see BENCHMARKS.md "Multi-rate stepping" for its validation \[false\].
-    /// Written to a run's `case.toml` only when true.
-    #[serde(skip_serializing_if = "is_false")]
     pub multirate: bool,
-}
-
-/// `!b` (serde's `skip_serializing_if` for keys written only when set).
-fn is_false(b: &bool) -> bool {
-    !*b
 }
 
 impl Numerics {
@@ -479,12 +472,7 @@ pub(crate) fn resolve_table(
 /// The schema as a table: every key of a resolved case with its default value.
 fn schema() -> toml::Table {
     // A derived `Serialize` of plain numbers, strings and booleans cannot fail.
-    let mut t = toml::Table::try_from(ResolvedCase::default()).unwrap_or_default();
-    // Keys written only when set (`skip_serializing_if`) are in the schema all the same.
-    if let Some(toml::Value::Table(n)) = t.get_mut("numerics") {
-        n.insert("multirate".into(), toml::Value::Boolean(false));
-    }
-    t
+    toml::Table::try_from(ResolvedCase::default()).unwrap_or_default()
 }
 
 /// Rejects keys that are not in the schema (below `material`, anything goes).

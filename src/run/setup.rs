@@ -275,9 +275,17 @@ pub fn keep_older_previous_case(out_dir: &Path) {
 }
 
 /// The dotted keys whose values differ between two resolved case files (`old → new`), sorted
-/// by key, leaving out `numerics.threads` (results do not depend on it);
-/// unparsable text gives no keys.
+/// by key, leaving out `numerics.threads` (results do not depend on it) and keys the old file
+/// lacks whose new value is their default (a key added by a later build, e.g.
+/// `numerics.multirate`: the old run had its default behaviour); unparsable text gives no keys.
 pub fn changed_keys(old: &str, new: &str) -> Vec<String> {
+    fn default_at(path: &str) -> Option<toml::Value> {
+        let mut v = toml::Value::Table(crate::case::ResolvedCase::default().to_table().ok()?);
+        for part in path.split('.') {
+            v = v.as_table()?.get(part)?.clone();
+        }
+        Some(v)
+    }
     fn walk(old: Option<&toml::Value>, new: &toml::Value, prefix: &str, out: &mut Vec<String>) {
         match (old, new) {
             (Some(toml::Value::Table(o)), toml::Value::Table(n)) => {
@@ -288,6 +296,7 @@ pub fn changed_keys(old: &str, new: &str) -> Vec<String> {
             }
             (Some(o), n) if o == n => {}
             _ if prefix == "numerics.threads" => {}
+            (None, n) if default_at(prefix).as_ref() == Some(n) => {}
             (o, n) => out.push(match o {
                 Some(o) => format!("{prefix} {o} → {n}"),
                 None => format!("{prefix} (new) → {n}"),
@@ -474,6 +483,12 @@ mod tests {
             vec!["erodent.seed (new) → 2".to_owned(), "numerics.cfl 0.3 → 0.45".to_owned()]
         );
         assert!(changed_keys(new, new).is_empty());
+        // A key the old file lacks, at its default: not a change (a later build added it).
+        assert!(changed_keys("[numerics]\ncfl = 0.45\n", "[numerics]\ncfl = 0.45\nmultirate = false\n").is_empty());
+        assert_eq!(
+            changed_keys("[numerics]\ncfl = 0.45\n", "[numerics]\ncfl = 0.45\nmultirate = true\n"),
+            vec!["numerics.multirate (new) → true".to_owned()]
+        );
         assert!(changed_keys("not = [toml", new).is_empty());
     }
 

@@ -14,6 +14,10 @@
 //! 6. `integrator::closing_kick` with the new accelerations; state checks;
 //! 7. [`removal::remove_failed`]: particles with damage ≥ 1 and detached fragments.
 //!
+//! With `SolverParams::multirate` a multi-level target steps level l at `2ˡ Δt`: one
+//! [`Solver::advance`] is then a cycle of substeps, each these stages on the rows and pairs
+//! that are due ([`multirate`]).
+//!
 //! Mass is constant per particle (Lagrangian limit of method.md §3.1: all mass fluxes vanish),
 //! so the total mass is exact; the pair forces are antisymmetric bitwise, so the internal
 //! forces sum to round-off; the contact forces on the sphere are the negated sum of those on
@@ -27,7 +31,7 @@ pub mod fluxes;
 mod geometry_refresh;
 mod integrator;
 pub mod kinematics;
-mod multirate;
+pub mod multirate;
 mod outcome;
 mod pair_lanes;
 mod params;

@@ -312,9 +312,10 @@ fn closing_kick(
     let reaction = crate::par::chunked_sum_vec3(n, |i| if fixed[i] { force[i] } else { Vec3::zeros() });
     world.support_force = reaction;
     let mut r = reaction;
-    for c in 1..=close.min(world.class_support_force.len()) {
+    for (k, slot) in world.class_support_force.iter_mut().enumerate().take(close) {
+        let c = k + 1;
         let rc = crate::par::chunked_sum_vec3(n, |i| if fixed[i] { class_force[i][c] } else { Vec3::zeros() });
-        world.class_support_force[c - 1] = rc;
+        *slot = rc;
         r += rc * weight(c);
     }
     world.support_impulse += r * (0.5 * dt);
