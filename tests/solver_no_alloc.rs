@@ -107,3 +107,55 @@ fn time_step_does_not_allocate_with_exact_or_amortised_geometry() {
         assert_eq!(allocs, 0, "geometry_tolerance {tol}: the step allocated {allocs} times in 100 steps");
     }
 }
+
+/// Allocations made by `cycles` multi-rate cycles (after `warm`) of a sphere pressing into a
+/// two-level target, and the number of cycles with a neighbour rebuild.
+fn allocations_during_multirate_impact(warm: usize, cycles: usize) -> (u64, usize) {
+    let mat = ti64(ModelName::JohnsonCook, "");
+    let dx = 5.0e-6;
+    let spec = fvpm::particles::lattice::TargetSpec {
+        finest_spacing: dx,
+        levels: 2,
+        kappa: 1.05,
+        fine_width: 6.0e-5,
+        fine_depth: 3.0e-5,
+        buffer_layers: 2,
+        fixed_layers: 1,
+        damping_layers: 0,
+    };
+    let p = spec.build();
+    let params = SolverParams { skin_fraction: 0.05, cfl: 0.3, multirate: true, ..Default::default() };
+    let (mut w, mut s) = setup(p, mat.clone(), params, contact_for(&mat, 100.0, 0.5));
+    // The lattice's top particles sit at z = −Δx/2; their supports reach 1.05 Δx above.
+    let top = -0.5 * dx + 1.05 * dx;
+    let r = 20.0e-6;
+    let mut sp = RigidSphere::new(Vec3::new(0.0, 0.0, top + r - 0.01 * dx), 2.0 * r, 3100.0);
+    sp.velocity = Vec3::new(40.0, 0.0, -60.0);
+    w.erodents = vec![fvpm::solver::Erodent::new(0, sp)];
+    for _ in 0..warm {
+        s.advance(&mut w).expect("warm-up cycle");
+    }
+    let mut rebuilds = 0;
+    DEBUG.store(std::env::var_os("FVPM_ALLOC_BACKTRACE").is_some(), Ordering::SeqCst);
+    ALLOCATIONS.store(0, Ordering::SeqCst);
+    for _ in 0..cycles {
+        COUNTING.store(true, Ordering::SeqCst);
+        let info = s.advance(&mut w);
+        COUNTING.store(false, Ordering::SeqCst);
+        let info = info.expect("cycle");
+        assert_eq!(info.substeps, 2, "a two-level target cycles over two substeps");
+        assert!(info.contacts > 0, "the sphere must stay in contact during the counted cycles");
+        assert_eq!(info.removed, 0, "no removal in the counted window (removal may allocate)");
+        rebuilds += info.rebuilt as usize;
+    }
+    (ALLOCATIONS.load(Ordering::SeqCst), rebuilds)
+}
+
+#[test]
+fn multirate_cycles_do_not_allocate() {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool");
+    let (allocs, rebuilds) = pool.install(|| allocations_during_multirate_impact(20, 40));
+    eprintln!("multirate: {allocs} allocations in 40 cycles ({rebuilds} with a neighbour rebuild)");
+    assert!(rebuilds > 0, "the counted window must include a neighbour rebuild");
+    assert_eq!(allocs, 0, "the multi-rate cycle allocated {allocs} times in 40 cycles");
+}
