@@ -480,19 +480,7 @@ impl Solver {
             fluxes::internal_forces_into(&self.geometry, nb, p, &ws.grad, &ws.minv, opts, &mut ws.flux, &mut ws.force);
         world.energy.flux_dissipation -= dt * power[0];
         world.energy.flux_reconstruction -= dt * power[1];
-        let (cb, cg) = (self.params.boundary_damping, global_damping);
-        integrator::body_forces(p, gravity, cb, cg, dt, &mut ws.force, &mut world.energy);
-        timer.lap(&mut self.times.fluxes);
-        contact_forces::apply_contact_forces(
-            &self.neighbours,
-            &self.contact,
-            world,
-            dt,
-            &mut ws.contact,
-            &mut ws.force,
-            &mut info,
-        );
-        timer.lap(&mut self.times.contact);
+        self.body_and_contact_forces(world, dt, global_damping, &mut info, &mut timer);
         // 6. Second half kick; the support takes what the fixed particles would have received.
         integrator::closing_kick(world, &self.ws.force, self.params.velocity_constraint, gravity, rotation, dt);
         world.time = time;
@@ -503,6 +491,32 @@ impl Solver {
         info.removed = removal::remove_failed(self, world)? as u32;
         timer.lap(&mut self.times.removal);
         Ok(info)
+    }
+
+    /// The body forces (gravity, damping) and the contact forces of a step, added to the
+    /// workspace's force after the internal ones (timed as fluxes and contact).
+    fn body_and_contact_forces(
+        &mut self,
+        world: &mut World,
+        dt: f64,
+        global_damping: f64,
+        info: &mut StepInfo,
+        timer: &mut StageTimer,
+    ) {
+        let (cb, cg) = (self.params.boundary_damping, global_damping);
+        let ws = &mut self.ws;
+        integrator::body_forces(&world.particles, self.params.gravity, cb, cg, dt, &mut ws.force, &mut world.energy);
+        timer.lap(&mut self.times.fluxes);
+        contact_forces::apply_contact_forces(
+            &self.neighbours,
+            &self.contact,
+            world,
+            dt,
+            &mut ws.contact,
+            &mut ws.force,
+            info,
+        );
+        timer.lap(&mut self.times.contact);
     }
 
     /// Keeps the per-particle values a multi-rate substep reuses for the rows it does not

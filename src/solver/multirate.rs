@@ -23,7 +23,7 @@
 //! spheres launch and checkpoints are written at cycle ends, where every class's force is that
 //! of the current positions.
 
-use super::{integrator, time_step, Solver, StepError, StepInfo, World};
+use super::{time_step, Solver, StepError, StepInfo, World};
 use crate::math::Vec3;
 use crate::particles::Particles;
 use rayon::prelude::*;
@@ -202,19 +202,7 @@ impl Solver {
             world.energy.flux_dissipation -= h * pw[0];
             world.energy.flux_reconstruction -= h * pw[1];
         }
-        let (cb, cg) = (self.params.boundary_damping, global_damping);
-        integrator::body_forces(p, gravity, cb, cg, dt, &mut ws.force, &mut world.energy);
-        timer.lap(&mut self.times.fluxes);
-        super::contact_forces::apply_contact_forces(
-            &self.neighbours,
-            &self.contact,
-            world,
-            dt,
-            &mut ws.contact,
-            &mut ws.force,
-            &mut info,
-        );
-        timer.lap(&mut self.times.contact);
+        self.body_and_contact_forces(world, dt, global_damping, &mut info, &mut timer);
         closing_kick(
             world,
             &self.ws.force,
