@@ -56,6 +56,10 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The counter is global: the tests of this file take turns (libtest runs them on parallel
+/// threads, whose allocations would otherwise be counted by the other test).
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Allocations made by `steps` steps after `warm` warm-up steps of a sphere pressing into a
 /// block, and the number of neighbour rebuilds among the counted steps.
 fn allocations_during_impact(tolerance: f64, warm: usize, steps: usize) -> (u64, usize) {
@@ -97,6 +101,7 @@ fn allocations_during_impact(tolerance: f64, warm: usize, steps: usize) -> (u64,
 
 #[test]
 fn time_step_does_not_allocate_with_exact_or_amortised_geometry() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     // Steps run inside the pool as in `fvpm run` (jobs injected from outside a rayon pool go
     // through its global injector, which allocates a block per 63 jobs: rayon's, not ours).
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool");
@@ -153,6 +158,7 @@ fn allocations_during_multirate_impact(warm: usize, cycles: usize) -> (u64, usiz
 
 #[test]
 fn multirate_cycles_do_not_allocate() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool");
     let (allocs, rebuilds) = pool.install(|| allocations_during_multirate_impact(20, 40));
     eprintln!("multirate: {allocs} allocations in 40 cycles ({rebuilds} with a neighbour rebuild)");

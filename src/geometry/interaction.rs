@@ -91,6 +91,25 @@ pub struct ArcScratch {
     test_every_circle: bool,
 }
 
+impl ArcScratch {
+    /// Capacity for a sphere with `nc` neighbours (a no-op once there is enough): the
+    /// per-circle buffers `nc`, the relations `nc²`, the crossings `2nc²` (two per circle and other circle at most).
+    pub(crate) fn reserve_for(&mut self, nc: usize) {
+        fn at_least<T>(v: &mut Vec<T>, cap: usize) {
+            if v.capacity() < cap {
+                v.reserve(cap - v.len());
+            }
+        }
+        at_least(&mut self.circles, nc);
+        at_least(&mut self.full, nc);
+        at_least(&mut self.crossings, 2 * nc * nc);
+        at_least(&mut self.consts, nc);
+        at_least(&mut self.relation, nc * nc);
+        at_least(&mut self.candidates, nc);
+        at_least(&mut self.covered, nc);
+    }
+}
+
 /// How circle `l` relates to the points of circle `k` (row `k` of [`ArcScratch::relation`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Relation {

@@ -94,6 +94,11 @@ impl Geometry {
         let ar = SyncSlice::new(&mut self.arcs);
         let count = subset.map_or(n, <[u32]>::len);
         let min_len = if subset.is_some() { 1 } else { 16 };
+        // Each thread's scratch is sized for the largest sphere of the lists at once: otherwise
+        // it grows whenever a thread first meets a larger sphere (the interface spheres of a
+        // refined target, which the amortised geometry re-evaluates rarely), i.e. allocates
+        // inside the time-step loop at moments that depend on the thread schedule.
+        let largest = (0..n).map(|j| nb.range(j).len()).max().unwrap_or(0);
         (0..count).into_par_iter().with_min_len(min_len).for_each(|k| {
             let j = subset.map_or(k, |l| l[k] as usize);
             let r = nb.range(j);
@@ -102,6 +107,7 @@ impl Geometry {
             let (gs, sc) = unsafe { (g.slice_mut(r.start, r.end), s.slice_mut(r.start, r.end)) };
             let res = SCRATCH.with(|cell| {
                 let mut scratch = cell.borrow_mut();
+                scratch.reserve_for(largest);
                 process_sphere(
                     &x[j],
                     h[j],
