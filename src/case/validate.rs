@@ -264,6 +264,12 @@ mod tests {
         assert_eq!(key_of(|c| c.erodent.velocity = f64::INFINITY), k("erodent.velocity"));
         assert_eq!(key_of(|c| c.erodent.angle_deg = f64::NAN), k("erodent.angle_deg"));
         assert_eq!(key_of(|c| c.erodent.angle_deg = 90.0), None);
+        assert_eq!(key_of(|c| c.numerics.multirate = true), None);
+        let multirate_with_ale = |c: &mut ResolvedCase| {
+            c.numerics.multirate = true;
+            c.numerics.ale_shift = 0.01;
+        };
+        assert_eq!(key_of(multirate_with_ale), k("numerics.multirate"));
         assert_eq!(key_of(|c| c.erodent.angle_deg = 90.5), k("erodent.angle_deg"));
         assert_eq!(key_of(|c| c.erodent.poisson_ratio = 0.5), k("erodent.poisson_ratio"));
         assert_eq!(key_of(|c| c.erodent.friction = 0.0), None);
