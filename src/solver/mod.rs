@@ -421,6 +421,7 @@ impl Solver {
     /// [`Solver::step`] with mass-proportional damping `−c mᵢ uᵢ` everywhere, `c` in 1/s.
     pub fn step_damped(&mut self, world: &mut World, dt: f64, global_damping: f64) -> Result<StepInfo, StepError> {
         let mut info = StepInfo { dt, substeps: 1, ..Default::default() };
+        let opts = self.flux_options();
         let mut timer = StageTimer::start();
         let (gravity, rotation) = (self.params.gravity, self.contact.rotation);
         // 1. Half kick, ALE shift velocities (from the last step's geometry), drift.
@@ -470,12 +471,6 @@ impl Solver {
         }
         timer.lap(&mut self.times.constitutive);
         // 5. Forces: internal, body, contact.
-        let opts = fluxes::FluxOptions {
-            c_long: self.c_long,
-            c_shear: self.c_shear,
-            reconstruct: self.params.reconstruct,
-            curvature_clip: self.params.curvature_clip,
-        };
         let power =
             fluxes::internal_forces_into(&self.geometry, nb, p, &ws.grad, &ws.minv, opts, &mut ws.flux, &mut ws.force);
         world.energy.flux_dissipation -= dt * power[0];
@@ -491,6 +486,16 @@ impl Solver {
         info.removed = removal::remove_failed(self, world)? as u32;
         timer.lap(&mut self.times.removal);
         Ok(info)
+    }
+
+    /// The flux stage's options: the wave speeds and the parameters' reconstruction settings.
+    fn flux_options(&self) -> fluxes::FluxOptions {
+        fluxes::FluxOptions {
+            c_long: self.c_long,
+            c_shear: self.c_shear,
+            reconstruct: self.params.reconstruct,
+            curvature_clip: self.params.curvature_clip,
+        }
     }
 
     /// The body forces (gravity, damping) and the contact forces of a step, added to the

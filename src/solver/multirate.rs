@@ -120,6 +120,7 @@ impl Solver {
         let mut timer = super::outcome::StageTimer::start();
         let (gravity, rotation) = (self.params.gravity, self.contact.rotation);
         let (open, close) = (opening_class(k, top), closing_class(k, top));
+        let opts = self.flux_options();
         // The positions at the start of each class step that begins (its mean velocities).
         self.ws.window_start.resize(top, Vec::new());
         for x0 in self.ws.window_start.iter_mut().take(open) {
@@ -178,12 +179,6 @@ impl Solver {
             Err((i, error)) => return Err(StepError::Constitutive { id: p.id[i], error, time }),
         }
         timer.lap(&mut self.times.constitutive);
-        let opts = super::fluxes::FluxOptions {
-            c_long: self.c_long,
-            c_shear: self.c_shear,
-            reconstruct: self.params.reconstruct,
-            curvature_clip: self.params.curvature_clip,
-        };
         let power = super::fluxes::class_forces_into(
             &self.geometry,
             nb,
