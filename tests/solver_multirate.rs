@@ -138,3 +138,35 @@ fn multirate_results_are_bitwise_identical_for_1_and_2_threads() {
         assert_eq!(bits(x), bits(y), "class accelerations differ");
     }
 }
+
+/// Particles removed per impact in the first seven impacts of the coarse validation case
+/// (cases/validation/coarse.toml: 10 µm, two levels, four fine layers above the interface).
+fn coarse_removals(multirate: bool) -> Vec<usize> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/cases/validation/coarse.toml");
+    let mut case = fvpm::case::load_case(std::path::Path::new(path)).expect("case");
+    case.erodent.impacts = 7;
+    case.numerics.multirate = multirate;
+    let name = if multirate { "coarse-multirate" } else { "coarse-single-rate" };
+    let (recs, _) = run_impacts(case, name, &mut ContactProbe::default());
+    recs.iter().map(|r| r.failed_particles).collect()
+}
+
+#[test]
+#[cfg_attr(
+    not(feature = "slow-tests"),
+    ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
+)]
+fn multirate_removes_as_many_particles_as_the_single_rate_step_near_a_level_interface() {
+    // The damage beside the level interface: a coarse row's kinematics from its neighbours'
+    // velocities at the end of its step (instead of their mean over it) aliased the fine
+    // level's fast motion into the coarse stresses; the bottom fine layer then failed, and
+    // impacts 5–7 removed 4, 8 and 58 particles (single-rate: 2, 3, 5).
+    let single = coarse_removals(false);
+    let multi = coarse_removals(true);
+    let (a, b) = (single.iter().sum::<usize>() as f64, multi.iter().sum::<usize>() as f64);
+    let rel = (b - a) / a;
+    eprintln!("VERIFY name=multirate.coarse_removals_7_impacts measured={b} expected={a} tolerance=0.3 unit=particles cmp=rel_lt test=multirate_removes_as_many_particles_as_the_single_rate_step_near_a_level_interface");
+    eprintln!("removed per impact: single-rate {single:?}, multi-rate {multi:?}");
+    assert!(a >= 10.0, "the single-rate run must erode ({a} particles in 7 impacts)");
+    assert!(rel.abs() < 0.3, "multi-rate removed {b} particles against {a} single-rate ({rel:+.2})");
+}
