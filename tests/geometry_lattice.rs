@@ -187,6 +187,40 @@ fn skin_reuse_gives_the_same_exact_pairs_as_a_fresh_build() {
 }
 
 #[test]
+fn exact_list_follows_pairs_crossing_the_support_while_the_rest_stays_quiet() {
+    // The exact list between rebuilds is decided from the rows of the particles that moved
+    // more than half their smallest gap to the support criterion since the last filter; the
+    // others cannot have flipped a pair. One particle walks in steps of 10⁻³ dx through the
+    // pair thresholds of its neighbours while a few far particles jitter by 10⁻⁴ dx: after every
+    // update the list equals brute force, and it is rewritten exactly when brute force changed.
+    let dx = 1.0;
+    let x0 = lattice(7, dx, 0.1, 9);
+    let h = vec![1.05 * dx; x0.len()];
+    let mut ns = NeighbourSearch::new(0.5 * dx);
+    ns.update(&x0, &h);
+    let mut x = x0.clone();
+    let walker = x.len() / 2;
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    let (mut flips, mut previous) = (0, brute_force::pairs_within(&x, &h, 0.0));
+    for step in 0..200 {
+        x[walker] += Vec3::new(1.0, 0.6, 0.3).normalize() * 1e-3 * dx;
+        for k in [0, 5, 17] {
+            x[k] += Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, 0.0) * 1e-4 * dx;
+        }
+        let generation = ns.exact_generation();
+        let kind = ns.update(&x, &h);
+        let bf = brute_force::pairs_within(&x, &h, 0.0);
+        assert_eq!(*ns.exact(), bf, "step {step}");
+        if kind == fvpm::neighbours::RebuildKind::Filtered {
+            assert_eq!(ns.exact_generation() != generation, bf != previous, "step {step}: rewritten iff changed");
+        }
+        flips += (bf != previous) as usize;
+        previous = bf;
+    }
+    assert!(flips >= 2 && ns.rebuilds == 1, "flips {flips}, rebuilds {}", ns.rebuilds);
+}
+
+#[test]
 fn gamma_agrees_with_monte_carlo_surface_quadrature() {
     // Γ_ij = −∫_{∂B_j ∩ B_i} w_i w_j /(σ⁻σ⁺) n_j dS by Monte Carlo on sphere j (w = 1).
     let dx = 1.0;

@@ -98,6 +98,66 @@ pub struct NeighbourSearch {
     pub rebuilds: u64,
     /// Incremented whenever the exact list is rewritten (see [`NeighbourSearch::exact_generation`]).
     generation: u64,
+    watch: ExactWatch,
+}
+
+/// Relative margin (of `hᵢ`) by which [`ExactWatch`] keeps its bound clear of rounding: the
+/// distances and displacements it compares carry errors of a few ulps of the coordinates
+/// (≈ 10⁻¹⁸ m here), six orders of magnitude below `10⁻⁶ hᵢ`.
+const WATCH_MARGIN: f64 = 1e-6;
+
+/// What tells, without testing every candidate pair, that the exact list cannot have changed
+/// since the last filter. At that filter every candidate pair had the gap
+/// `gᵢⱼ = | |xᵢ − xⱼ| − (hᵢ + hⱼ) |`; since then `|xᵢ − xⱼ|` changed by at most `δᵢ + δⱼ`, with
+/// `δᵢ = |xᵢ − xᵢ at the filter|`. With `mᵢ = minⱼ gᵢⱼ`, a particle is *quiet* while
+/// `δᵢ < mᵢ/2 − μᵢ`; a pair of two quiet particles has `δᵢ + δⱼ < max(mᵢ, mⱼ) ≤ gᵢⱼ`, so it kept
+/// its side of the criterion. Only the rows of the particles that are not quiet are tested,
+/// whole, which decides exactly what testing every pair decided ([`exact_changed`]).
+#[derive(Debug, Default)]
+struct ExactWatch {
+    /// Positions and radii at the last filter.
+    positions: Vec<Vec3>,
+    radii: Vec<f64>,
+    /// `mᵢ` at the last filter (m; ∞ for a row without candidates).
+    gap: Vec<f64>,
+}
+
+impl ExactWatch {
+    /// Whether the watch describes the last filter of these particles (the radii unchanged).
+    fn covers(&self, positions: &[Vec3], radii: &[f64]) -> bool {
+        self.positions.len() == positions.len() && self.gap.len() == positions.len() && self.radii == radii
+    }
+
+    /// Whether filtering `cand` at `x` would give another list than `current`: the rows of the
+    /// particles that are not quiet, each tested against all its candidates.
+    fn changed(&self, cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr) -> bool {
+        let (x0, gap) = (&self.positions, &self.gap);
+        (0..x.len()).into_par_iter().with_min_len(256).any(|i| {
+            // Written so that a NaN displacement counts as not quiet.
+            let quiet = (x[i] - x0[i]).norm() < 0.5 * gap[i] - WATCH_MARGIN * h[i];
+            !quiet && row_changed(cand, x, h, current, i)
+        })
+    }
+
+    /// Records the positions and radii of a filter (`gap` was filled by [`filter_exact`]).
+    fn reset(&mut self, positions: &[Vec3], radii: &[f64]) {
+        self.positions.clear();
+        self.positions.extend_from_slice(positions);
+        self.radii.clear();
+        self.radii.extend_from_slice(radii);
+    }
+}
+
+/// Whether row i of `cand` filtered at `x` differs from row i of `current`.
+fn row_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr, i: usize) -> bool {
+    let mut row = current.index[current.range(i)].iter();
+    for s in cand.range(i) {
+        let j = cand.index[s] as usize;
+        if (x[i] - x[j]).norm() < h[i] + h[j] && row.next() != Some(&(j as u32)) {
+            return true;
+        }
+    }
+    row.next().is_some()
 }
 
 impl NeighbourSearch {
@@ -129,10 +189,18 @@ impl NeighbourSearch {
         } else {
             RebuildKind::Filtered
         };
-        // Between rebuilds the exact set rarely changes from one step to the next: one read-only
-        // pass finds out, and the list (with its mirror) is rewritten only when it did.
-        if kind == RebuildKind::Rebuilt || exact_changed(&self.candidates, positions, radii, &self.exact) {
-            filter_exact(&self.candidates, positions, radii, &mut self.counts, &mut self.exact);
+        // Between rebuilds the exact set rarely changes from one step to the next: the watch (or,
+        // without one, a read-only pass) finds out, and the list (with its mirror) is rewritten
+        // only when it did.
+        let changed = kind == RebuildKind::Rebuilt
+            || if self.watch.covers(positions, radii) {
+                self.watch.changed(&self.candidates, positions, radii, &self.exact)
+            } else {
+                exact_changed(&self.candidates, positions, radii, &self.exact)
+            };
+        if changed {
+            filter_exact(&self.candidates, positions, radii, &mut self.counts, &mut self.exact, &mut self.watch.gap);
+            self.watch.reset(positions, radii);
             self.generation += 1;
         }
         kind
@@ -193,14 +261,30 @@ pub fn exact_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &Neigh
 }
 
 /// Keeps the candidate entries with `|x_i − x_j| < h_i + h_j` (symmetric test, so the result is
-/// symmetric) and rebuilds `mirror`.
-pub fn filter_exact(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], counts: &mut Vec<u32>, out: &mut NeighbourCsr) {
+/// symmetric) and rebuilds `mirror`; `gap[i]` = `minⱼ | |xᵢ − xⱼ| − (hᵢ + hⱼ) |` over row i's
+/// candidates (∞ without any), for [`ExactWatch`].
+pub fn filter_exact(
+    cand: &NeighbourCsr,
+    x: &[Vec3],
+    h: &[f64],
+    counts: &mut Vec<u32>,
+    out: &mut NeighbourCsr,
+    gap: &mut Vec<f64>,
+) {
     let n = cand.n();
     let keep = |i: usize, j: usize| (x[i] - x[j]).norm() < h[i] + h[j];
     counts.clear();
     counts.resize(n, 0);
-    counts.par_iter_mut().enumerate().for_each(|(i, c)| {
-        *c = cand.range(i).filter(|&s| keep(i, cand.index[s] as usize)).count() as u32;
+    gap.resize(n, f64::INFINITY);
+    counts.par_iter_mut().zip(gap.par_iter_mut()).enumerate().for_each(|(i, (c, g))| {
+        let (mut kept, mut least) = (0u32, f64::INFINITY);
+        for s in cand.range(i) {
+            let j = cand.index[s] as usize;
+            let (d, reach) = ((x[i] - x[j]).norm(), h[i] + h[j]);
+            kept += (d < reach) as u32;
+            least = least.min((d - reach).abs());
+        }
+        (*c, *g) = (kept, least);
     });
     out.ptr.clear();
     out.ptr.reserve(n + 1);

@@ -34,6 +34,8 @@ pub(super) struct Amortisation {
     /// Sphere evaluations so far and particle-steps so far (the amortisation ratio).
     pub(super) evaluated: u64,
     pub(super) offered: u64,
+    /// Which spheres the dirty test visits ([`super::dirty_watch`]).
+    pub(super) watch: super::dirty_watch::DirtyWatch,
 }
 
 /// What a refresh did.
@@ -79,6 +81,7 @@ pub(super) fn refresh(
     am.offered += n as u64;
     let amortised = tol > 0.0 && am.valid && step_dt.is_some();
     if !amortised {
+        am.watch.invalidate();
         geometry.compute(&p.position, &p.support_radius, weights, nb, None);
         geometry.volumes_into(&p.position, &p.support_radius, nb, &mut p.volume);
         am.evaluated += n as u64;
@@ -128,23 +131,14 @@ pub(super) fn refresh(
         am.mask.iter_mut().for_each(|m| *m = false);
     }
     am.prev_generation = generation;
-    {
-        let rel = &am.rel_ref;
-        let spacing = &p.spacing;
-        am.mask.par_iter_mut().enumerate().for_each(|(j, m)| {
-            if *m {
-                return;
-            }
-            let lim = tol * spacing[j];
-            *m = nb.range(j).any(|s| (x[nb.index[s] as usize] - x[j] - rel[s]).norm() > lim);
-        });
-    }
+    am.watch.dirty_into(x, nb, &am.rel_ref, &p.spacing, tol, &mut am.mask);
     if am.list.capacity() < n {
         am.list.reserve(n - am.list.len());
     }
     am.list.clear();
     am.list.extend((0..n as u32).filter(|&j| am.mask[j as usize]));
     geometry.compute_vectors(x, &p.support_radius, weights, nb, &am.list);
+    am.watch.evaluated(&am.list);
     if !same {
         // The carried rows moved to new slots: their mirror copies must follow.
         geometry.sync_gamma_in(nb, None);
@@ -200,6 +194,7 @@ pub(super) fn refresh_after_removal(
     neighbour_time: &mut f64,
 ) -> bool {
     let n = p.len();
+    am.watch.invalidate();
     if !(tol > 0.0 && am.valid && am.prev.n() == keep.len() && weights.len() == n) {
         return false;
     }

@@ -27,6 +27,7 @@
 pub mod ale;
 mod constitutive;
 mod contact_forces;
+mod dirty_watch;
 pub mod fluxes;
 mod geometry_refresh;
 mod integrator;
@@ -276,6 +277,7 @@ impl Solver {
         self.amort.prev.clone_from(nb);
         self.amort.prev_generation = self.neighbours.exact_generation();
         self.amort.valid = true;
+        self.amort.watch.invalidate();
         self.ale_ref = st.ale_ref;
         if st.held_gradient.len() == n && st.held_moment_inverse.len() == n {
             self.ws.grad = st.held_gradient;
