@@ -4,7 +4,9 @@
 //! [`NeighbourSearch`] keeps a *candidate* list built with a Verlet skin
 //! (`|x_i − x_j| < h_i + h_j + skin`) by a per-level cell list ([`cell_list`]) and rebuilds it
 //! only when some particle has moved more than `skin/2` since the last build (LAMMPS
-//! `neighbor->decide()`); every step the exact list is filtered from the candidates.
+//! `neighbor->decide()`); every step the exact list is brought up to date from the candidates,
+//! testing only the rows of the particles that moved far enough to flip a pair and rewriting
+//! only the rows that changed (`ExactWatch`).
 //! [`brute_force`] is the O(N²) reference the tests compare against, and [`kdtree`] wraps
 //! kiddo as a second, independent oracle.
 
@@ -99,6 +101,8 @@ pub struct NeighbourSearch {
     /// Incremented whenever the exact list is rewritten (see [`NeighbourSearch::exact_generation`]).
     generation: u64,
     watch: ExactWatch,
+    /// The previous exact list's storage, reused by the next partial rewrite.
+    spare: NeighbourCsr,
 }
 
 /// Relative margin (of `hᵢ`) by which [`ExactWatch`] keeps its bound clear of rounding: the
@@ -106,46 +110,173 @@ pub struct NeighbourSearch {
 /// (≈ 10⁻¹⁸ m here), six orders of magnitude below `10⁻⁶ hᵢ`.
 const WATCH_MARGIN: f64 = 1e-6;
 
-/// What tells, without testing every candidate pair, that the exact list cannot have changed
-/// since the last filter. At that filter every candidate pair had the gap
+/// An exact list is rewritten from scratch once more than `n / MOVED_DIVISOR` particles have
+/// moved since the last full filter (each such row is tested at every update).
+const MOVED_DIVISOR: usize = 8;
+
+/// What tells, without testing every candidate pair, which rows of the exact list can have
+/// changed since the last full filter. At that filter every candidate pair had the gap
 /// `gᵢⱼ = | |xᵢ − xⱼ| − (hᵢ + hⱼ) |`; since then `|xᵢ − xⱼ|` changed by at most `δᵢ + δⱼ`, with
 /// `δᵢ = |xᵢ − xᵢ at the filter|`. With `mᵢ = minⱼ gᵢⱼ`, a particle is *quiet* while
 /// `δᵢ < mᵢ/2 − μᵢ`; a pair of two quiet particles has `δᵢ + δⱼ < max(mᵢ, mⱼ) ≤ gᵢⱼ`, so it kept
-/// its side of the criterion. Only the rows of the particles that are not quiet are tested,
-/// whole, which decides exactly what testing every pair decided ([`exact_changed`]).
+/// its side of the criterion. A particle that was not quiet at some update since the filter has
+/// *moved* (for good, until the next full filter): its row is tested whole at every update, and
+/// a pair of two particles that never moved is as it was at the filter. So the rows that
+/// changed are the changed rows of the moved particles and their partners in the pairs that
+/// flipped; only those are filtered again, the others copied ([`NeighbourSearch::update`]),
+/// which gives the list that filtering every pair gives ([`filter_exact`]).
 #[derive(Debug, Default)]
 struct ExactWatch {
-    /// Positions and radii at the last filter.
+    /// Positions and radii at the last full filter.
     positions: Vec<Vec3>,
     radii: Vec<f64>,
-    /// `mᵢ` at the last filter (m; ∞ for a row without candidates).
+    /// `mᵢ` at the last full filter (m; ∞ for a row without candidates).
     gap: Vec<f64>,
+    /// Not quiet at some update since the last full filter.
+    moved: Vec<bool>,
+    /// Rows to filter again at this update (scratch), and the list of those found first.
+    rewrite: Vec<bool>,
+    found: Vec<u32>,
+    /// Row lengths of the new list (scratch).
+    length: Vec<u32>,
 }
 
 impl ExactWatch {
-    /// Whether the watch describes the last filter of these particles (the radii unchanged).
+    /// Whether the watch describes the last full filter of these particles (radii unchanged).
     fn covers(&self, positions: &[Vec3], radii: &[f64]) -> bool {
-        self.positions.len() == positions.len() && self.gap.len() == positions.len() && self.radii == radii
+        let n = positions.len();
+        self.positions.len() == n && self.gap.len() == n && self.moved.len() == n && self.radii == radii
     }
 
-    /// Whether filtering `cand` at `x` would give another list than `current`: the rows of the
-    /// particles that are not quiet, each tested against all its candidates.
-    fn changed(&self, cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr) -> bool {
+    /// Marks the particles that are not quiet as moved and the moved rows that differ from
+    /// `current` as to be rewritten; returns the number of moved particles and whether any row
+    /// differs.
+    fn scan(&mut self, cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr) -> (usize, bool) {
         let (x0, gap) = (&self.positions, &self.gap);
-        (0..x.len()).into_par_iter().with_min_len(256).any(|i| {
-            // Written so that a NaN displacement counts as not quiet.
-            let quiet = (x[i] - x0[i]).norm() < 0.5 * gap[i] - WATCH_MARGIN * h[i];
-            !quiet && row_changed(cand, x, h, current, i)
-        })
+        self.rewrite.resize(x.len(), false);
+        self.moved.par_iter_mut().zip(self.rewrite.par_iter_mut()).enumerate().with_min_len(256).for_each(
+            |(i, (moved, rewrite))| {
+                // Written so that a NaN displacement counts as not quiet.
+                let quiet = (x[i] - x0[i]).norm() < 0.5 * gap[i] - WATCH_MARGIN * h[i];
+                *moved |= !quiet;
+                *rewrite = *moved && row_changed(cand, x, h, current, i);
+            },
+        );
+        (self.moved.iter().filter(|&&m| m).count(), self.rewrite.iter().any(|&r| r))
     }
 
-    /// Records the positions and radii of a filter (`gap` was filled by [`filter_exact`]).
+    /// Adds to the rows to rewrite the partners of the pairs that flipped in them (a pair is
+    /// in both rows).
+    fn add_partners(&mut self, cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr) {
+        self.found.clear();
+        self.found.extend((0..self.rewrite.len() as u32).filter(|&i| self.rewrite[i as usize]));
+        for &i in &self.found {
+            let i = i as usize;
+            let mut old = current.index[current.range(i)].iter().peekable();
+            for s in cand.range(i) {
+                let j = cand.index[s];
+                let kept = (x[i] - x[j as usize]).norm() < h[i] + h[j as usize];
+                // Both rows are subsequences of the candidate row, in its order.
+                let was = old.peek() == Some(&&j);
+                if was {
+                    old.next();
+                }
+                if kept != was {
+                    self.rewrite[j as usize] = true;
+                }
+            }
+        }
+    }
+
+    /// Records the positions and radii of a full filter (`gap` was filled by [`filter_exact`]).
     fn reset(&mut self, positions: &[Vec3], radii: &[f64]) {
         self.positions.clear();
         self.positions.extend_from_slice(positions);
         self.radii.clear();
         self.radii.extend_from_slice(radii);
+        let n = positions.len();
+        self.moved.clear();
+        self.moved.resize(n, false);
+        // The scratch of the partial rewrites, sized here rather than in the time-step loop.
+        self.rewrite.resize(n, false);
+        self.length.resize(n, 0);
+        if self.found.capacity() < n {
+            self.found.reserve(n - self.found.len());
+        }
     }
+}
+
+/// The exact list with the rows marked in `rewrite` filtered again from `cand` and the others
+/// copied from `old`, with its mirror, into `out`: what [`filter_exact`] gives when the unmarked
+/// rows of `old` are exact. A slot between two copied rows keeps its offset in the partner's
+/// row; the other slots find theirs by binary search.
+#[allow(clippy::too_many_arguments)]
+fn rewrite_rows(
+    cand: &NeighbourCsr,
+    x: &[Vec3],
+    h: &[f64],
+    old: &NeighbourCsr,
+    rewrite: &[bool],
+    length: &mut Vec<u32>,
+    out: &mut NeighbourCsr,
+) {
+    let n = cand.n();
+    let keep = |i: usize, j: usize| (x[i] - x[j]).norm() < h[i] + h[j];
+    length.resize(n, 0);
+    length.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, l)| {
+        *l = if rewrite[i] {
+            cand.range(i).filter(|&s| keep(i, cand.index[s] as usize)).count() as u32
+        } else {
+            old.range(i).len() as u32
+        };
+    });
+    out.ptr.clear();
+    out.ptr.reserve(n + 1);
+    out.ptr.push(0);
+    let mut acc = 0u32;
+    for &l in length.iter() {
+        acc += l;
+        out.ptr.push(acc);
+    }
+    resize_with_slack(&mut out.index, acc as usize, 0);
+    resize_with_slack(&mut out.mirror, acc as usize, 0);
+    let ptr = &out.ptr;
+    {
+        let idx = crate::par::SyncSlice::new(&mut out.index);
+        (0..n).into_par_iter().with_min_len(64).for_each(|i| {
+            // SAFETY: row i owns slots ptr[i]..ptr[i+1].
+            let row = unsafe { idx.slice_mut(ptr[i] as usize, ptr[i + 1] as usize) };
+            if rewrite[i] {
+                let mut w = 0;
+                for s in cand.range(i) {
+                    let j = cand.index[s];
+                    if keep(i, j as usize) {
+                        row[w] = j;
+                        w += 1;
+                    }
+                }
+            } else {
+                row.copy_from_slice(&old.index[old.range(i)]);
+            }
+        });
+    }
+    let index = &out.index;
+    let mirror = crate::par::SyncSlice::new(&mut out.mirror);
+    (0..n).into_par_iter().with_min_len(64).for_each(|i| {
+        let (start, end) = (ptr[i] as usize, ptr[i + 1] as usize);
+        for s in start..end {
+            let j = index[s] as usize;
+            let m = if !rewrite[i] && !rewrite[j] {
+                let old_slot = old.ptr[i] as usize + (s - start);
+                ptr[j] + (old.mirror[old_slot] - old.ptr[j])
+            } else {
+                let row = &index[ptr[j] as usize..ptr[j + 1] as usize];
+                row.binary_search(&(i as u32)).map_or(u32::MAX, |k| ptr[j] + k as u32)
+            };
+            // SAFETY: slot s belongs to row i only; rows are processed by one task each.
+            unsafe { mirror.write(s, m) };
+        }
+    });
 }
 
 /// Whether row i of `cand` filtered at `x` differs from row i of `current`.
@@ -192,16 +323,44 @@ impl NeighbourSearch {
         // Between rebuilds the exact set rarely changes from one step to the next: the watch (or,
         // without one, a read-only pass) finds out, and the list (with its mirror) is rewritten
         // only when it did.
-        let changed = kind == RebuildKind::Rebuilt
-            || if self.watch.covers(positions, radii) {
-                self.watch.changed(&self.candidates, positions, radii, &self.exact)
-            } else {
-                exact_changed(&self.candidates, positions, radii, &self.exact)
-            };
-        if changed {
+        let n = positions.len();
+        let full = if kind == RebuildKind::Rebuilt {
+            true
+        } else if self.watch.covers(positions, radii) {
+            let (moved, changed) = self.watch.scan(&self.candidates, positions, radii, &self.exact);
+            if !changed {
+                return kind;
+            }
+            if moved <= n / MOVED_DIVISOR {
+                let w = &mut self.watch;
+                w.add_partners(&self.candidates, positions, radii, &self.exact);
+                rewrite_rows(
+                    &self.candidates,
+                    positions,
+                    radii,
+                    &self.exact,
+                    &w.rewrite,
+                    &mut w.length,
+                    &mut self.spare,
+                );
+                std::mem::swap(&mut self.exact, &mut self.spare);
+                self.generation += 1;
+                return kind;
+            }
+            true
+        } else {
+            exact_changed(&self.candidates, positions, radii, &self.exact)
+        };
+        if full {
             filter_exact(&self.candidates, positions, radii, &mut self.counts, &mut self.exact, &mut self.watch.gap);
             self.watch.reset(positions, radii);
             self.generation += 1;
+            // The partial rewrites between full filters write into `spare`: its room is taken
+            // here, not inside the time-step loop.
+            let (e, sp) = (&self.exact, &mut self.spare);
+            sp.ptr.reserve(e.ptr.capacity().saturating_sub(sp.ptr.len()));
+            sp.index.reserve(e.index.capacity().saturating_sub(sp.index.len()));
+            sp.mirror.reserve(e.mirror.capacity().saturating_sub(sp.mirror.len()));
         }
         kind
     }
@@ -262,7 +421,7 @@ pub fn exact_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &Neigh
 
 /// Keeps the candidate entries with `|x_i − x_j| < h_i + h_j` (symmetric test, so the result is
 /// symmetric) and rebuilds `mirror`; `gap[i]` = `minⱼ | |xᵢ − xⱼ| − (hᵢ + hⱼ) |` over row i's
-/// candidates (∞ without any), for [`ExactWatch`].
+/// candidates (∞ without any), for the exact list's watch (`ExactWatch`).
 pub fn filter_exact(
     cand: &NeighbourCsr,
     x: &[Vec3],
