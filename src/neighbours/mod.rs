@@ -230,14 +230,7 @@ fn rewrite_rows(
             old.range(i).len() as u32
         };
     });
-    out.ptr.clear();
-    out.ptr.reserve(n + 1);
-    out.ptr.push(0);
-    let mut acc = 0u32;
-    for &l in length.iter() {
-        acc += l;
-        out.ptr.push(acc);
-    }
+    let acc = row_pointers_into(length, &mut out.ptr);
     resize_with_slack(&mut out.index, acc as usize, 0);
     resize_with_slack(&mut out.mirror, acc as usize, 0);
     let ptr = &out.ptr;
@@ -277,6 +270,20 @@ fn rewrite_rows(
             unsafe { mirror.write(s, m) };
         }
     });
+}
+
+/// CSR row pointers of rows with these lengths (`ptr[0] = 0`, `ptr[i+1] = ptr[i] + length[i]`);
+/// returns the number of slots.
+fn row_pointers_into(length: &[u32], ptr: &mut Vec<u32>) -> u32 {
+    ptr.clear();
+    ptr.reserve(length.len() + 1);
+    ptr.push(0);
+    let mut acc = 0u32;
+    for &l in length {
+        acc += l;
+        ptr.push(acc);
+    }
+    acc
 }
 
 /// Whether row i of `cand` filtered at `x` differs from row i of `current`.
@@ -445,14 +452,7 @@ pub fn filter_exact(
         }
         (*c, *g) = (kept, least);
     });
-    out.ptr.clear();
-    out.ptr.reserve(n + 1);
-    out.ptr.push(0);
-    let mut acc = 0u32;
-    for &c in counts.iter() {
-        acc += c;
-        out.ptr.push(acc);
-    }
+    let acc = row_pointers_into(counts, &mut out.ptr);
     resize_with_slack(&mut out.index, acc as usize, 0);
     let ptr = &out.ptr;
     let idx = crate::par::SyncSlice::new(&mut out.index);
