@@ -128,9 +128,10 @@ impl RunObserver for Progress {
         if self.verbosity > 0 {
             let t = &sim.solver.times;
             eprintln!(
-                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3} ale {:.3}; geometry evaluations {:.3} of particle-steps; {:.3e} particle-steps/s",
+                "stage times (s): neighbours {:.3} geometry {:.3} kinematics {:.3} constitutive {:.3} fluxes {:.3} contact {:.3} integrate {:.3} removal {:.3} ale {:.3}; geometry evaluations {:.3} of particle-steps (dirty test visited {:.3}); {:.3e} particle-steps/s",
                 t.neighbours, t.geometry, t.kinematics, t.constitutive, t.fluxes, t.contact, t.integrate, t.removal, t.ale,
-                sim.solver.geometry_evaluation_ratio(), sim.session.particle_steps / sim.session.start.elapsed().as_secs_f64()
+                sim.solver.geometry_evaluation_ratio(), sim.solver.dirty_test_ratio(),
+                sim.session.particle_steps / sim.session.start.elapsed().as_secs_f64()
             );
         }
         Ok(())

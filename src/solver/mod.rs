@@ -355,6 +355,17 @@ impl Solver {
         }
     }
 
+    /// Fraction of the spheres the amortised dirty test visited slot by slot
+    /// (`solver::dirty_watch`; 1 when every sphere was tested at every step).
+    pub fn dirty_test_ratio(&self) -> f64 {
+        let w = &self.amort.watch;
+        if w.offered == 0 {
+            1.0
+        } else {
+            w.tested as f64 / w.offered as f64
+        }
+    }
+
     /// Sphere evaluations done and offered so far (the amortisation counters).
     pub fn geometry_evaluation_counts(&self) -> (u64, u64) {
         (self.amort.evaluated, self.amort.offered)
