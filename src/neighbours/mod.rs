@@ -54,11 +54,7 @@ impl NeighbourCsr {
         (0..n).into_par_iter().for_each(|i| {
             for s in ptr[i] as usize..ptr[i + 1] as usize {
                 let j = index[s] as usize;
-                let row = &index[ptr[j] as usize..ptr[j + 1] as usize];
-                let k = row.binary_search(&(i as u32)).unwrap_or(usize::MAX);
-                // A missing reverse entry cannot happen for a symmetric criterion; mark it so a
-                // consistency check catches it rather than silently aliasing.
-                let m = if k == usize::MAX { u32::MAX } else { ptr[j] + k as u32 };
+                let m = mirror_slot(ptr, index, i, j);
                 // SAFETY: slot s belongs to row i only; rows are processed by one task each.
                 unsafe { mirror.write(s, m) };
             }
@@ -175,7 +171,7 @@ impl ExactWatch {
             let mut old = current.index[current.range(i)].iter().peekable();
             for s in cand.range(i) {
                 let j = cand.index[s];
-                let kept = (x[i] - x[j as usize]).norm() < h[i] + h[j as usize];
+                let kept = overlap(x, h, i, j as usize);
                 // Both rows are subsequences of the candidate row, in its order.
                 let was = old.peek() == Some(&&j);
                 if was {
@@ -221,7 +217,7 @@ fn rewrite_rows(
     out: &mut NeighbourCsr,
 ) {
     let n = cand.n();
-    let keep = |i: usize, j: usize| (x[i] - x[j]).norm() < h[i] + h[j];
+    let keep = |i: usize, j: usize| overlap(x, h, i, j);
     length.resize(n, 0);
     length.par_iter_mut().enumerate().with_min_len(256).for_each(|(i, l)| {
         *l = if rewrite[i] {
@@ -263,8 +259,7 @@ fn rewrite_rows(
                 let old_slot = old.ptr[i] as usize + (s - start);
                 ptr[j] + (old.mirror[old_slot] - old.ptr[j])
             } else {
-                let row = &index[ptr[j] as usize..ptr[j + 1] as usize];
-                row.binary_search(&(i as u32)).map_or(u32::MAX, |k| ptr[j] + k as u32)
+                mirror_slot(ptr, index, i, j)
             };
             // SAFETY: slot s belongs to row i only; rows are processed by one task each.
             unsafe { mirror.write(s, m) };
@@ -286,12 +281,29 @@ fn row_pointers_into(length: &[u32], ptr: &mut Vec<u32>) -> u32 {
     acc
 }
 
+/// The exact-neighbour criterion `|xᵢ − xⱼ| < hᵢ + hⱼ` (the top-hat supports overlap): one
+/// definition, so that every test of it decides bitwise alike (and symmetrically: neither the
+/// distance nor the sum depends on the order of i and j).
+#[inline]
+fn overlap(x: &[Vec3], h: &[f64], i: usize, j: usize) -> bool {
+    (x[i] - x[j]).norm() < h[i] + h[j]
+}
+
+/// The slot of i in row j of a CSR with sorted rows (`u32::MAX` when i is missing: that cannot
+/// happen for a symmetric criterion, and is marked so that a consistency check catches it
+/// rather than silently aliasing).
+#[inline]
+fn mirror_slot(ptr: &[u32], index: &[u32], i: usize, j: usize) -> u32 {
+    let row = &index[ptr[j] as usize..ptr[j + 1] as usize];
+    row.binary_search(&(i as u32)).map_or(u32::MAX, |k| ptr[j] + k as u32)
+}
+
 /// Whether row i of `cand` filtered at `x` differs from row i of `current`.
 fn row_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &NeighbourCsr, i: usize) -> bool {
     let mut row = current.index[current.range(i)].iter();
     for s in cand.range(i) {
         let j = cand.index[s] as usize;
-        if (x[i] - x[j]).norm() < h[i] + h[j] && row.next() != Some(&(j as u32)) {
+        if overlap(x, h, i, j) && row.next() != Some(&(j as u32)) {
             return true;
         }
     }
@@ -418,7 +430,7 @@ pub fn exact_changed(cand: &NeighbourCsr, x: &[Vec3], h: &[f64], current: &Neigh
         let mut upper = current.index[current.range(i)].iter().filter(|&&j| j as usize > i);
         for s in cand.range(i) {
             let j = cand.index[s] as usize;
-            if j > i && (x[i] - x[j]).norm() < h[i] + h[j] && upper.next() != Some(&(j as u32)) {
+            if j > i && overlap(x, h, i, j) && upper.next() != Some(&(j as u32)) {
                 return true;
             }
         }
@@ -438,7 +450,7 @@ pub fn filter_exact(
     gap: &mut Vec<f64>,
 ) {
     let n = cand.n();
-    let keep = |i: usize, j: usize| (x[i] - x[j]).norm() < h[i] + h[j];
+    let keep = |i: usize, j: usize| overlap(x, h, i, j);
     counts.clear();
     counts.resize(n, 0);
     gap.resize(n, f64::INFINITY);
