@@ -70,7 +70,7 @@ impl DirtyWatch {
 
     /// The dirty test: `mask[j]` becomes true for the dirty spheres; spheres whose mask is
     /// already set (their neighbour set changed) are left as they are. `rel[s]` are the slots'
-    /// references, `lim[j]`-giving `spacing` and `tol` as in the module docs.
+    /// references; sphere j's tolerance is `limⱼ = tol · spacing[j]` (module docs).
     pub(super) fn dirty_into(
         &mut self,
         x: &[Vec3],
