@@ -59,13 +59,27 @@ where
     A: Fn(T, T) -> T + Sync,
     F: Fn(usize) -> T + Sync,
 {
+    chunked_fold_ranges(n, zero, &add, |r: std::ops::Range<usize>| r.fold(zero, |a, i| add(a, f(i))))
+}
+
+/// [`chunked_fold`] with each chunk's fold left to `fold_chunk(range)`, which must fold the
+/// range in index order from `zero`: the same chunks, the same order of the partial results.
+/// A sum that knows some terms are `+0` may skip them and stays bitwise [`chunked_sum`]: a
+/// sum from `+0` never reaches `−0` (an exact zero sum rounds to `+0`), and `a + (+0)` is `a`
+/// for every other `a`.
+pub fn chunked_fold_ranges<T, A, R>(n: usize, zero: T, add: A, fold_chunk: R) -> T
+where
+    T: Copy + Send + Sync,
+    A: Fn(T, T) -> T + Sync,
+    R: Fn(std::ops::Range<usize>) -> T + Sync,
+{
     if n < PARALLEL_FROM {
-        return (0..n).fold(zero, |a, i| add(a, f(i)));
+        return fold_chunk(0..n);
     }
     let len = n.div_ceil(CHUNKS);
     let mut part = [zero; CHUNKS];
     part.par_iter_mut().enumerate().for_each(|(c, s)| {
-        *s = (c * len..((c + 1) * len).min(n)).fold(zero, |a, i| add(a, f(i)));
+        *s = fold_chunk(c * len..((c + 1) * len).min(n));
     });
     part.iter().fold(zero, |a, s| add(a, *s))
 }

@@ -39,9 +39,10 @@
 //! magnitude than the raw jump; otherwise the raw jump is used. Linear fields are therefore not
 //! dissipated, odd–even modes (whose discrete gradient vanishes) are.
 //!
-//! Pass A evaluates each unique pair once (in the slot of its lower index, `−F` going to the
-//! mirror slot); pass B sums each row's slots in CSR order. The same float is added and subtracted, so momentum
-//! is conserved to round-off and results do not depend on the thread count.
+//! Pass A evaluates each unique pair once, into the slot of its lower index only; pass B sums
+//! each row's slots in CSR order, reading a lower slot's force from its mirror and subtracting
+//! it. The same float is added and subtracted, so momentum is conserved to round-off and results
+//! do not depend on the thread count.
 
 use super::multirate::MAX_CLASSES;
 use super::pair_lanes::{pack, Lanes, Record};
@@ -220,7 +221,7 @@ pub(super) fn pair_scalar(
 
 /// Pass A: pair force and the power of its non-adjoint parts for every slot whose neighbour
 /// index is larger: `pair_power[s] = [−F_Riemann·(uⱼ − uᵢ), −Fᶜ·(uⱼ − uᵢ)]` (W); the other
-/// slots get zero power, so `Σ_s pair_power[s]` is the power of every pair once. `s_corr` is
+/// slots are not written (`upper_power_sum` sums the upper slots: the power of every pair once). `s_corr` is
 /// scratch for the per-particle `sᵢ Mᵢ⁻ᵀ` (computed once, not once per pair). Where the CPU
 /// has AVX2 the pairs of a row go four at a time through [`super::pair_lanes`] (bitwise
 /// [`pair_scalar`]; `records` is its scratch), elsewhere one by one through [`pair_scalar`].
@@ -280,23 +281,35 @@ fn pair_forces_with(
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
     (0..rows).into_par_iter().with_min_len(64).for_each(|i| {
-        // SAFETY: row i writes only its own slots, and the mirrors of its upper slots, which
-        // are lower slots of other rows that those rows skip (below and in `row`).
+        // SAFETY: row i writes only its own slots.
         unsafe { lanes.row(inp, geom, nb, s_corr, i, &pf, &pp, records) };
     });
 }
 
 /// Pass B: internal force per particle, `fᵢ = Σ_{j>i} F[s] − Σ_{j<i} F[mirror s]` (N), summed
-/// over the row in slot order; pass A stored `−F` in the lower slots, and `a + (−F)` is `a − F`
-/// bitwise.
+/// over the row in slot order. Pass A wrote only the upper slots: a lower slot's force is read
+/// from its mirror, the upper slot of the same pair in row j. (Until the twenty-first session
+/// pass A also wrote `−F` into the mirror and pass B added it; `a + (−F)` is `a − F` bitwise, so
+/// the sums are the same, without pass A's scattered writes.)
 pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec3]) {
     out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, f)| {
         let mut acc = Vec3::zeros();
         for s in nb.range(i) {
-            acc += pair_force[s];
+            pair_term(nb, pair_force, i, s, &mut acc);
         }
         *f = acc;
     });
+}
+
+/// Adds slot `s` of row `i` to `acc`: `+F[s]` for an upper slot, `−F[mirror s]` for a lower one
+/// (pass A's force of the pair, written by the row of its lower index).
+#[inline(always)]
+fn pair_term(nb: &NeighbourCsr, pair_force: &[Vec3], i: usize, s: usize, acc: &mut Vec3) {
+    if (nb.index[s] as usize) < i {
+        *acc -= pair_force[nb.mirror[s] as usize];
+    } else {
+        *acc += pair_force[s];
+    }
 }
 
 /// Scratch of the flux stage: stress gradients per particle, `sᵢ Mᵢ⁻ᵀ`, and the pair forces
@@ -340,12 +353,39 @@ pub fn internal_forces_into(
     pair_forces_of_rows(geom, nb, p, l, minv, opts, p.len(), scratch);
     force.resize(p.len(), Vec3::zeros());
     gather_forces_into(nb, &scratch.pair_force, force);
-    let pw = &scratch.pair_power;
-    crate::par::chunked_sum2(pw.len(), |s| pw[s])
+    upper_power_sum(nb, &scratch.pair_power, 0..nb.index.len())
+}
+
+/// `[Σ_s pw[s][0], Σ_s pw[s][1]]` over the slots `slots`, bitwise `chunked_sum2` of the slots
+/// with zero in every lower slot (j < i), which it skips: pass A writes the powers of the
+/// upper slots only, and a sum of `+0` terms adds nothing ([`crate::par::chunked_fold_ranges`]).
+fn upper_power_sum(nb: &NeighbourCsr, pw: &[[f64; 2]], slots: std::ops::Range<usize>) -> [f64; 2] {
+    let add = |a: [f64; 2], b: [f64; 2]| [a[0] + b[0], a[1] + b[1]];
+    crate::par::chunked_fold_ranges(slots.len(), [0.0; 2], add, |r| {
+        let (lo, hi) = (slots.start + r.start, slots.start + r.end);
+        let mut acc = [0.0; 2];
+        if lo == hi {
+            return acc;
+        }
+        // The row holding slot `lo`: ptr[i] ≤ lo < ptr[i + 1] (empty rows skipped).
+        let mut i = nb.ptr.partition_point(|&p| p as usize <= lo) - 1;
+        let mut s = lo;
+        while s < hi {
+            let row = nb.range(i);
+            let upper = row.start + nb.index[row.clone()].partition_point(|&j| (j as usize) < i);
+            let end = row.end.min(hi);
+            for t in s.max(upper)..end {
+                acc = add(acc, pw[t]);
+            }
+            s = end;
+            i += 1;
+        }
+        acc
+    })
 }
 
 /// Stress gradients (when κ > 0) and pass A of rows `0..rows`: the pair forces and powers of
-/// their upper slots and the mirrors; the other rows' slots keep their values.
+/// their upper slots; the other rows' slots keep their values.
 #[allow(clippy::too_many_arguments)]
 fn pair_forces_of_rows(
     geom: &Geometry,
@@ -419,18 +459,19 @@ pub(super) fn class_forces_into(
         let li = level[i] as usize;
         for s in nb.range(i) {
             let c = li.min(level[nb.index[s] as usize] as usize);
+            // A lower slot's pair (j < i, so lⱼ ≤ lᵢ: levels are stored in order) is of class
+            // c = lⱼ ≤ top, and row j was among this substep's rows.
             if c <= top {
-                acc[c] += pf[s];
+                pair_term(nb, pf, i, s, &mut acc[c]);
             }
         }
         *f = acc[0];
         *cf = acc;
     });
-    let pw = &scratch.pair_power;
     let mut power = [[0.0; 2]; MAX_CLASSES];
     for (c, pc) in power.iter_mut().enumerate().take(top + 1) {
         let (a, b) = (nb.ptr[row_start[c]] as usize, nb.ptr[row_start[c + 1]] as usize);
-        *pc = crate::par::chunked_sum2(b - a, |s| pw[a + s]);
+        *pc = upper_power_sum(nb, &scratch.pair_power, a..b);
     }
     power
 }
@@ -529,6 +570,52 @@ mod tests {
             for &kind in &kinds {
                 assert_eq!(run(kind), reference, "{kind:?}, reconstruct {reconstruct}, gradients {with_grad}");
             }
+        }
+    }
+
+    /// The power sum that skips the lower slots equals the fixed-chunk sum over every slot with
+    /// zero in the lower ones, bit for bit: rows of random length (empty ones among them), more
+    /// slots than one chunk's worth, slot ranges that start and end inside rows, signed zeros
+    /// and mixed signs in the powers.
+    #[test]
+    fn power_sum_over_upper_slots_equals_the_chunked_sum_with_zero_lower_slots_bitwise() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let n = 2000;
+        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
+        for i in 0..n {
+            let len = if rng.random_range(0..7) == 0 { 0 } else { rng.random_range(1..30) };
+            let mut row: Vec<u32> =
+                (0..len).map(|_| rng.random_range(0..n as u32)).filter(|&j| j as usize != i).collect();
+            row.sort_unstable();
+            row.dedup();
+            nb.index.extend(row);
+            nb.ptr.push(nb.index.len() as u32);
+        }
+        let total = nb.index.len();
+        assert!(total > 8192 * 2, "{total} slots: too few for the chunked path");
+        let mut pw: Vec<[f64; 2]> = (0..total)
+            .map(|_| {
+                let mut v = || match rng.random_range(0..8) {
+                    0 => -0.0,
+                    1 => 0.0,
+                    _ => rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-3..4)),
+                };
+                [v(), v()]
+            })
+            .collect();
+        let mut zeroed = pw.clone();
+        for i in 0..n {
+            for s in nb.range(i) {
+                if (nb.index[s] as usize) < i {
+                    zeroed[s] = [0.0; 2];
+                    pw[s] = [f64::NAN; 2]; // never read
+                }
+            }
+        }
+        for (a, b) in [(0, total), (17, total - 5), (nb.ptr[300] as usize + 3, nb.ptr[1700] as usize), (40, 5000)] {
+            let expect = crate::par::chunked_sum2(b - a, |s| zeroed[a + s]);
+            let got = upper_power_sum(&nb, &pw, a..b);
+            assert_eq!(got.map(f64::to_bits), expect.map(f64::to_bits), "slots {a}..{b}");
         }
     }
 

@@ -342,16 +342,15 @@ mod avx {
         (f, power)
     }
 
-    /// Writes the first `count` pairs of the group: force `f` into slot `slots[k]`, `−f` into
-    /// its mirror, the powers into `pp`, straight from the vectors (each lane's force transposed
+    /// Writes the first `count` pairs of the group: force `f` into slot `slots[k]` (pass B reads
+    /// the mirror slot's `−f` from there), the powers into `pp`, straight from the vectors (each lane's force transposed
     /// into `(x, y, z, 0)` and stored as 16 + 8 bytes; the pair of powers as 16).
     ///
     /// # Safety
-    /// The slots belong to the calling row and their mirrors to no other writer (pass A's rule).
+    /// The slots belong to the calling row (pass A's rule).
     #[inline]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn store_group(
-        nb: &crate::neighbours::NeighbourCsr,
         pf: &SyncSlice<'_, Vec3>,
         pp: &SyncSlice<'_, [f64; 2]>,
         slots: &[usize; LANES],
@@ -381,49 +380,35 @@ mod avx {
         ];
         for k in 0..count {
             let s = slots[k];
-            let m = nb.mirror[s] as usize;
-            let put = |slot: usize, v: __m256d| {
-                // SAFETY: the caller owns `slot` (see above); a Vec3 is three contiguous f64.
-                unsafe {
-                    let dst = pf.slice_mut(slot, slot + 1).as_mut_ptr() as *mut f64;
-                    _mm_storeu_pd(dst, _mm256_castpd256_pd128(v));
-                    _mm_store_sd(dst.add(2), _mm256_extractf128_pd::<1>(v));
-                }
-            };
-            put(s, fk[k]);
-            put(m, neg(fk[k]));
+            // SAFETY: the caller owns slot `s` (see above); a Vec3 is three contiguous f64.
+            unsafe {
+                let dst = pf.slice_mut(s, s + 1).as_mut_ptr() as *mut f64;
+                _mm_storeu_pd(dst, _mm256_castpd256_pd128(fk[k]));
+                _mm_store_sd(dst.add(2), _mm256_extractf128_pd::<1>(fk[k]));
+            }
             // SAFETY: as above; [f64; 2] is two contiguous f64.
             unsafe { _mm_storeu_pd(pp.slice_mut(s, s + 1).as_mut_ptr() as *mut f64, pk[k]) };
         }
     }
 }
 
-/// Writes pair `s`'s force (and its negation into the mirror slot) and power.
+/// Writes pair `s`'s force and power (pass B reads the mirror slot's `−F` from slot `s`).
 ///
 /// # Safety
-/// Slot `s` belongs to the calling row, and its mirror to no other writer (pass A's rule).
+/// Slot `s` belongs to the calling row (pass A's rule).
 #[inline(always)]
-unsafe fn store(
-    nb: &NeighbourCsr,
-    pf: &SyncSlice<'_, Vec3>,
-    pp: &SyncSlice<'_, [f64; 2]>,
-    s: usize,
-    f: Vec3,
-    p: [f64; 2],
-) {
+unsafe fn store(pf: &SyncSlice<'_, Vec3>, pp: &SyncSlice<'_, [f64; 2]>, s: usize, f: Vec3, p: [f64; 2]) {
     unsafe {
         pf.write(s, f);
-        pf.write(nb.mirror[s] as usize, -f);
         pp.write(s, p);
     }
 }
 
-/// Pass A over row `i` one pair at a time: lower slots get zero power (their pair is booked
-/// in the other row), the upper ones their [`pair_scalar`] force and power.
+/// Pass A over row `i` one pair at a time: the upper slots get their [`pair_scalar`] force and
+/// power; the lower ones are left alone (their pair is written, and booked, by the other row).
 ///
 /// # Safety
-/// Concurrent calls are for different rows (each writes its own slots and the mirrors of its
-/// upper slots, which their rows skip).
+/// Concurrent calls are for different rows (each writes its own slots only).
 unsafe fn row_scalar(
     inp: &FluxInput<'_>,
     geom: &Geometry,
@@ -435,13 +420,9 @@ unsafe fn row_scalar(
 ) {
     for s in nb.range(i) {
         let j = nb.index[s] as usize;
-        if j < i {
-            // A lower slot must not keep the power of another pair from before the neighbour
-            // list was rewritten.
-            unsafe { pp.write(s, [0.0; 2]) };
-        } else {
+        if j > i {
             let (f, p) = pair_scalar(inp, geom, s_corr, i, j, s);
-            unsafe { store(nb, pf, pp, s, f, p) };
+            unsafe { store(pf, pp, s, f, p) };
         }
     }
 }
@@ -464,23 +445,15 @@ unsafe fn row_avx2(
     records: &[Record],
 ) {
     let row = nb.range(i);
-    let mut upper = row.end;
-    for s in row.clone() {
-        if nb.index[s] as usize >= i {
-            upper = s;
-            break;
-        }
-        // A lower slot must not keep the power of another pair from before the neighbour list
-        // was rewritten.
-        unsafe { pp.write(s, [0.0; 2]) };
-    }
+    // The lower slots are left alone: pass B and the power sum read their pair's upper slot.
+    let upper = row.start + nb.index[row.clone()].partition_point(|&j| (j as usize) < i);
     debug_assert!(nb.index[upper..row.end].iter().all(|&j| j as usize >= i), "row {i} is not sorted");
     let mut s0 = upper;
     while s0 < row.end {
         let last = row.end - 1;
         let group = [s0, (s0 + 1).min(last), (s0 + 2).min(last), (s0 + 3).min(last)];
         let (f, p) = avx::four_pairs(inp, geom, nb, records, i, &group);
-        unsafe { avx::store_group(nb, pf, pp, &group, LANES.min(row.end - s0), f, p) };
+        unsafe { avx::store_group(pf, pp, &group, LANES.min(row.end - s0), f, p) };
         s0 += LANES;
     }
 }
