@@ -428,6 +428,50 @@ fn pair_forces_of_rows(
     );
 }
 
+/// Pass B of row `i` (level `lᵢ`) by pair class `c = min(lᵢ, lⱼ)`: `out[c] = Σ_{slots of
+/// class c} F` in slot order for the classes `c ≤ top`, zero above (each term as [`pair_term`]).
+/// Levels are stored in order, so a lower slot (j < i) is of class lⱼ, which never decreases
+/// along the sorted row, and only its prefix with lⱼ ≤ top (j < `row_start[top + 1]`) counts;
+/// the upper slots are all of class lᵢ. Each class's slots are therefore one run, summed in a
+/// register from zero, in the order and with the operations of a per-slot `out[c] += …`.
+#[inline]
+fn class_sums(
+    nb: &NeighbourCsr,
+    pf: &[Vec3],
+    row_start: &[usize],
+    top: usize,
+    li: usize,
+    i: usize,
+) -> [Vec3; MAX_CLASSES] {
+    let mut out = [Vec3::zeros(); MAX_CLASSES];
+    let row = nb.range(i);
+    let idx = &nb.index[row.clone()];
+    let counted_lower = row.start + idx.partition_point(|&j| (j as usize) < i.min(row_start[top + 1]));
+    let (mut c, mut run) = (0, Vec3::zeros());
+    for s in row.start..counted_lower {
+        let j = nb.index[s] as usize;
+        while j >= row_start[c + 1] {
+            out[c] = run;
+            run = Vec3::zeros();
+            c += 1;
+        }
+        pair_term(nb, pf, i, s, &mut run);
+    }
+    if li <= top {
+        while c < li {
+            out[c] = run;
+            run = Vec3::zeros();
+            c += 1;
+        }
+        let upper = row.start + idx.partition_point(|&j| (j as usize) < i);
+        for s in upper..row.end {
+            pair_term(nb, pf, i, s, &mut run);
+        }
+    }
+    out[c] = run;
+    out
+}
+
 /// The flux stage of a multi-rate substep ([`super::multirate`]): pass A over the rows of the
 /// levels `≤ top` whose steps end now (`rows` of them, stored first), then pass B per pair class
 /// `c = min(lᵢ, lⱼ)`: `class_force[i][c] = Σ_{slots of class c} F[s]` for every class `c ≤ top`
@@ -455,18 +499,8 @@ pub(super) fn class_forces_into(
     let pf = &scratch.pair_force;
     let level = &p.level;
     force.par_iter_mut().zip(class_force.par_iter_mut()).enumerate().with_min_len(64).for_each(|(i, (f, cf))| {
-        let mut acc = [Vec3::zeros(); MAX_CLASSES];
-        let li = level[i] as usize;
-        for s in nb.range(i) {
-            let c = li.min(level[nb.index[s] as usize] as usize);
-            // A lower slot's pair (j < i, so lⱼ ≤ lᵢ: levels are stored in order) is of class
-            // c = lⱼ ≤ top, and row j was among this substep's rows.
-            if c <= top {
-                pair_term(nb, pf, i, s, &mut acc[c]);
-            }
-        }
-        *f = acc[0];
-        *cf = acc;
+        *cf = class_sums(nb, pf, row_start, top, level[i] as usize, i);
+        *f = cf[0];
     });
     let mut power = [[0.0; 2]; MAX_CLASSES];
     for (c, pc) in power.iter_mut().enumerate().take(top + 1) {
