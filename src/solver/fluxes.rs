@@ -374,8 +374,8 @@ fn upper_power_sum(nb: &NeighbourCsr, pw: &[[f64; 2]], slots: std::ops::Range<us
             let row = nb.range(i);
             let upper = row.start + nb.index[row.clone()].partition_point(|&j| (j as usize) < i);
             let end = row.end.min(hi);
-            for t in s.max(upper)..end {
-                acc = add(acc, pw[t]);
+            for v in &pw[s.max(upper)..end] {
+                acc = add(acc, *v);
             }
             s = end;
             i += 1;
