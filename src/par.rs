@@ -62,8 +62,9 @@ where
     chunked_fold_ranges(n, zero, &add, |r: std::ops::Range<usize>| r.fold(zero, |a, i| add(a, f(i))))
 }
 
-/// [`chunked_fold`] with each chunk's fold left to `fold_chunk(range)`, which must fold the
-/// range in index order from `zero`: the same chunks, the same order of the partial results.
+/// The fixed-chunk fold behind [`chunked_sum`], with each chunk's fold left to
+/// `fold_chunk(range)`, which must fold the range in index order from `zero`: the same chunks,
+/// the same order of the partial results.
 /// A sum that knows some terms are `+0` may skip them and stays bitwise [`chunked_sum`]: a
 /// sum from `+0` never reaches `−0` (an exact zero sum rounds to `+0`), and `a + (+0)` is `a`
 /// for every other `a`.
