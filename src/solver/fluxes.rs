@@ -374,7 +374,8 @@ fn upper_power_sum(nb: &NeighbourCsr, pw: &[[f64; 2]], slots: std::ops::Range<us
             let row = nb.range(i);
             let upper = row.start + nb.index[row.clone()].partition_point(|&j| (j as usize) < i);
             let end = row.end.min(hi);
-            for v in &pw[s.max(upper)..end] {
+            // A chunk may end inside the row's lower slots (end < upper): nothing to add.
+            for v in &pw[s.max(upper).min(end)..end] {
                 acc = add(acc, *v);
             }
             s = end;

@@ -655,8 +655,9 @@ mod tests {
 
     #[test]
     fn the_dissipation_book_sums_each_pair_once_whatever_the_lower_slots_held() {
-        // pair_power is written only in the upper slot of each pair; the lower slots must be
-        // zeroed, or a neighbour list rewritten under them leaves stale powers in the book.
+        // pair_power is written only in the upper slot of each pair; the lower slots keep
+        // whatever a neighbour list rewritten under them left there, and the book must not
+        // read them.
         let text = library::embedded_material("ti-6al-4v").expect("material");
         let mat = library::load_material_str(text, "ti-6al-4v.toml", ModelName::JohnsonCook, &toml::Table::new())
             .expect("material");
@@ -696,9 +697,7 @@ mod tests {
         let mut upper = [0.0f64; 2];
         for i in 0..nb.n() {
             for sl in nb.range(i) {
-                if (nb.index[sl] as usize) < i {
-                    assert_eq!(pw[sl], [0.0, 0.0], "lower slot {sl} of particle {i} keeps a stale power");
-                } else {
+                if (nb.index[sl] as usize) > i {
                     upper[0] += pw[sl][0];
                     upper[1] += pw[sl][1];
                 }
