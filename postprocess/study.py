@@ -313,12 +313,15 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
     for r in jc:
         sets.setdefault((round(r.get(sp.D2), 6), round(r.get(sp.D3), 6)), {})[float(r.get(sp.ANGLE))] = r
     parts, ok = [], []
-    common = sorted(set.intersection(*(set(v) for v in sets.values()))) if len(sets) >= 2 else []
+    both = sorted(set.intersection(*(set(v) for v in sets.values()))) if len(sets) >= 2 else []
+    # A run that removed nothing has no failure strain: its angle is left out, and said so.
+    common = [a for a in both if all(math.isfinite(v[a].num("mean_failure_plastic_strain")) for v in sets.values())]
     if common:
         order = sorted(sets, key=lambda k: k[1])
         strains = [sum(sets[k][a].num("mean_failure_plastic_strain") for a in common) / len(common) for k in order]
         parts.append("mean failure strain over " + ", ".join(f"{a:g}°" for a in common) + ": "
-                     + ", ".join(f"D3 = {k[1]:g}: {s:.3g}" for k, s in zip(order, strains)))
+                     + ", ".join(f"D3 = {k[1]:g}: {s:.3g}" for k, s in zip(order, strains))
+                     + "".join(f" ({a:g}° left out: no removal in a set)" for a in both if a not in common))
         ok.append(all(b >= a for a, b in zip(strains, strains[1:])))
     b = sets.get((0.27, 1.2), {})
     if len(b) >= 3:
