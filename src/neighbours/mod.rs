@@ -40,6 +40,18 @@ impl NeighbourCsr {
     pub fn range(&self, i: usize) -> std::ops::Range<usize> {
         self.ptr[i] as usize..self.ptr[i + 1] as usize
     }
+    /// The first slot of row `i` whose neighbour index is above `i` (rows are sorted): the
+    /// lower slots `j < i` are `range(i).start..upper_start(i)`, the upper ones the rest.
+    #[inline]
+    pub fn upper_start(&self, i: usize) -> usize {
+        self.lower_end(i, i)
+    }
+    /// The end of row `i`'s prefix of neighbours with index below `bound` (rows are sorted).
+    #[inline]
+    pub fn lower_end(&self, i: usize, bound: usize) -> usize {
+        let row = self.range(i);
+        row.start + self.index[row].partition_point(|&j| (j as usize) < bound)
+    }
     /// Number of unique pairs (each is stored twice).
     pub fn pairs(&self) -> usize {
         self.index.len() / 2

@@ -287,10 +287,9 @@ fn pair_forces_with(
 }
 
 /// Pass B: internal force per particle, `fᵢ = Σ_{j>i} F[s] − Σ_{j<i} F[mirror s]` (N), summed
-/// over the row in slot order. Pass A wrote only the upper slots: a lower slot's force is read
-/// from its mirror, the upper slot of the same pair in row j. (Until the twenty-first session
-/// pass A also wrote `−F` into the mirror and pass B added it; `a + (−F)` is `a − F` bitwise, so
-/// the sums are the same, without pass A's scattered writes.)
+/// over the row in slot order. Pass A wrote only the upper slots (a store into the partner's row
+/// per pair cost more than this read): a lower slot's force is read from its mirror, the upper
+/// slot of the same pair in row j, and subtracted (`a − F` is `a + (−F)` bitwise).
 pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec3]) {
     out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, f)| {
         let mut acc = Vec3::zeros();
@@ -371,9 +370,7 @@ fn upper_power_sum(nb: &NeighbourCsr, pw: &[[f64; 2]], slots: std::ops::Range<us
         let mut i = nb.ptr.partition_point(|&p| p as usize <= lo) - 1;
         let mut s = lo;
         while s < hi {
-            let row = nb.range(i);
-            let upper = row.start + nb.index[row.clone()].partition_point(|&j| (j as usize) < i);
-            let end = row.end.min(hi);
+            let (upper, end) = (nb.upper_start(i), nb.range(i).end.min(hi));
             // A chunk may end inside the row's lower slots (end < upper): nothing to add.
             for v in &pw[s.max(upper).min(end)..end] {
                 acc = add(acc, *v);
@@ -446,17 +443,16 @@ fn class_sums(
 ) -> [Vec3; MAX_CLASSES] {
     let mut out = [Vec3::zeros(); MAX_CLASSES];
     let row = nb.range(i);
-    let idx = &nb.index[row.clone()];
-    let counted_lower = row.start + idx.partition_point(|&j| (j as usize) < i.min(row_start[top + 1]));
     let (mut c, mut run) = (0, Vec3::zeros());
-    for s in row.start..counted_lower {
+    // The lower slots (j < i) that count: their pairs' forces, subtracted as `pair_term` does.
+    for s in row.start..nb.lower_end(i, i.min(row_start[top + 1])) {
         let j = nb.index[s] as usize;
         while j >= row_start[c + 1] {
             out[c] = run;
             run = Vec3::zeros();
             c += 1;
         }
-        pair_term(nb, pf, i, s, &mut run);
+        run -= pf[nb.mirror[s] as usize];
     }
     if li <= top {
         while c < li {
@@ -464,9 +460,8 @@ fn class_sums(
             run = Vec3::zeros();
             c += 1;
         }
-        let upper = row.start + idx.partition_point(|&j| (j as usize) < i);
-        for s in upper..row.end {
-            pair_term(nb, pf, i, s, &mut run);
+        for f in &pf[nb.upper_start(i)..row.end] {
+            run += f;
         }
     }
     out[c] = run;

@@ -342,9 +342,10 @@ mod avx {
         (f, power)
     }
 
-    /// Writes the first `count` pairs of the group: force `f` into slot `slots[k]` (pass B reads
-    /// the mirror slot's `−f` from there), the powers into `pp`, straight from the vectors (each lane's force transposed
-    /// into `(x, y, z, 0)` and stored as 16 + 8 bytes; the pair of powers as 16).
+    /// Writes the first `count` pairs of the group: force `f` into slot `slots[k]` (pass B
+    /// reads the mirror slot's `−f` from there), the powers into `pp`, straight from the vectors
+    /// (each lane's force transposed into `(x, y, z, 0)` and stored as 16 + 8 bytes; the pair of
+    /// powers as 16).
     ///
     /// # Safety
     /// The slots belong to the calling row (pass A's rule).
@@ -446,7 +447,7 @@ unsafe fn row_avx2(
 ) {
     let row = nb.range(i);
     // The lower slots are left alone: pass B and the power sum read their pair's upper slot.
-    let upper = row.start + nb.index[row.clone()].partition_point(|&j| (j as usize) < i);
+    let upper = nb.upper_start(i);
     debug_assert!(nb.index[upper..row.end].iter().all(|&j| j as usize >= i), "row {i} is not sorted");
     let mut s0 = upper;
     while s0 < row.end {
