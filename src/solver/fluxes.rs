@@ -46,6 +46,8 @@
 
 use super::multirate::MAX_CLASSES;
 use super::pair_lanes::{pack, Lanes, Record};
+use super::stress_gradients::stress_gradient_rows_into;
+pub use super::stress_gradients::{stress_gradients_into, StressGradient};
 use crate::geometry::Geometry;
 use crate::math::{Mat3, SymTensor3, Vec3};
 use crate::neighbours::NeighbourCsr;
@@ -79,61 +81,6 @@ pub struct FluxInput<'a> {
     pub stress_grad: Option<&'a [StressGradient]>,
     /// Clip κ of the curvature correction: `|cᵢⱼ| ≤ κ |qⱼ − qᵢ|` (–).
     pub curvature_clip: f64,
-}
-
-/// Gradients (Pa/m) of the seven stress scalars (p, s_xx, s_yy, s_zz, s_xy, s_yz, s_xz).
-pub type StressGradient = [Vec3; 7];
-
-/// Corrected gradients of the seven stress scalars q = (p, s_xx, s_yy, s_zz, s_xy, s_yz, s_xz):
-/// `∇qᵢ = Mᵢ⁻ᵀ (1/2Vᵢ) Σⱼ (qⱼ − qᵢ) βᵢⱼ`, exact for linear fields (as `L̃ᵢ` of the kinematics);
-/// zero for free-surface particles (`Aᵇᵢ > 0`), which the correction leaves out.
-pub fn stress_gradients_into(
-    geom: &Geometry,
-    nb: &NeighbourCsr,
-    p: &[f64],
-    s: &[SymTensor3],
-    volume: &[f64],
-    minv: &[Mat3],
-    out: &mut Vec<StressGradient>,
-) {
-    stress_gradient_rows_into(geom, nb, p, s, volume, minv, p.len(), out);
-}
-
-/// [`stress_gradients_into`] for rows `0..rows` only (the others keep their values).
-#[allow(clippy::too_many_arguments)]
-fn stress_gradient_rows_into(
-    geom: &Geometry,
-    nb: &NeighbourCsr,
-    p: &[f64],
-    s: &[SymTensor3],
-    volume: &[f64],
-    minv: &[Mat3],
-    rows: usize,
-    out: &mut Vec<StressGradient>,
-) {
-    out.resize(p.len(), [Vec3::zeros(); 7]);
-    out[..rows].par_iter_mut().enumerate().with_min_len(64).for_each(|(i, g)| {
-        if geom.boundary_area[i] > 0.0 {
-            // Surface particles take no curvature correction (see the module docs).
-            *g = [Vec3::zeros(); 7];
-            return;
-        }
-        let mut acc = [Vec3::zeros(); 7];
-        let (pi, si) = (p[i], &s[i].0);
-        for sl in nb.range(i) {
-            let j = nb.index[sl] as usize;
-            let b = geom.beta(nb, sl);
-            acc[0] += b * (p[j] - pi);
-            let sj = &s[j].0;
-            for k in 0..6 {
-                acc[k + 1] += b * (sj[k] - si[k]);
-            }
-        }
-        let t = minv[i].transpose() * (0.5 / volume[i]);
-        for k in 0..7 {
-            g[k] = t * acc[k];
-        }
-    });
 }
 
 /// Clipped curvature correction of one stress scalar at a pair midpoint:
@@ -290,25 +237,20 @@ fn pair_forces_with(
 /// over the row in slot order. Pass A wrote only the upper slots (a store into the partner's row
 /// per pair cost more than this read): a lower slot's force is read from its mirror, the upper
 /// slot of the same pair in row j, and subtracted (`a − F` is `a + (−F)` bitwise).
+/// The sorted row's lower slots come first, so the row is two runs in slot order: the mirrors'
+/// forces subtracted, then the row's own upper slots added as they lie.
 pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec3]) {
     out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, f)| {
+        let (row, upper) = (nb.range(i), nb.upper_start(i));
         let mut acc = Vec3::zeros();
-        for s in nb.range(i) {
-            pair_term(nb, pair_force, i, s, &mut acc);
+        for &m in &nb.mirror[row.start..upper] {
+            acc -= pair_force[m as usize];
+        }
+        for pf in &pair_force[upper..row.end] {
+            acc += pf;
         }
         *f = acc;
     });
-}
-
-/// Adds slot `s` of row `i` to `acc`: `+F[s]` for an upper slot, `−F[mirror s]` for a lower one
-/// (pass A's force of the pair, written by the row of its lower index).
-#[inline(always)]
-fn pair_term(nb: &NeighbourCsr, pair_force: &[Vec3], i: usize, s: usize, acc: &mut Vec3) {
-    if (nb.index[s] as usize) < i {
-        *acc -= pair_force[nb.mirror[s] as usize];
-    } else {
-        *acc += pair_force[s];
-    }
 }
 
 /// Scratch of the flux stage: stress gradients per particle, `sᵢ Mᵢ⁻ᵀ`, and the pair forces
@@ -427,7 +369,7 @@ fn pair_forces_of_rows(
 }
 
 /// Pass B of row `i` (level `lᵢ`) by pair class `c = min(lᵢ, lⱼ)`: `out[c] = Σ_{slots of
-/// class c} F` in slot order for the classes `c ≤ top`, zero above (each term as [`pair_term`]).
+/// class c} F` in slot order for the classes `c ≤ top`, zero above (each term as in [`gather_forces_into`]).
 /// Levels are stored in order, so a lower slot (j < i) is of class lⱼ, which never decreases
 /// along the sorted row, and only its prefix with lⱼ ≤ top (j < `row_start[top + 1]`) counts;
 /// the upper slots are all of class lᵢ. Each class's slots are therefore one run, summed in a
@@ -444,7 +386,7 @@ fn class_sums(
     let mut out = [Vec3::zeros(); MAX_CLASSES];
     let row = nb.range(i);
     let (mut c, mut run) = (0, Vec3::zeros());
-    // The lower slots (j < i) that count: their pairs' forces, subtracted as `pair_term` does.
+    // The lower slots (j < i) that count: their pairs' forces, subtracted as in `gather_forces_into`.
     for s in row.start..nb.lower_end(i, i.min(row_start[top + 1])) {
         let j = nb.index[s] as usize;
         while j >= row_start[c + 1] {
@@ -647,6 +589,56 @@ mod tests {
             let got = upper_power_sum(&nb, &pw, a..b);
             assert_eq!(got.map(f64::to_bits), expect.map(f64::to_bits), "slots {a}..{b}");
         }
+    }
+
+    /// Pass B's two runs per row (mirrors subtracted, then the upper slots added) equal the
+    /// per-slot sum in slot order bit for bit, and the forces sum to zero over the particles
+    /// (each pair's force enters once with each sign): random forces with signed zeros on
+    /// rows of random length, empty ones among them.
+    #[test]
+    fn pass_b_sums_each_row_in_slot_order_bitwise_and_conserves_momentum() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let n = 300;
+        let mut adj = vec![Vec::new(); n];
+        for i in 0..n {
+            for _ in 0..rng.random_range(0..12) {
+                let j = rng.random_range(0..n);
+                if j != i {
+                    adj[i].push(j as u32);
+                    adj[j].push(i as u32);
+                }
+            }
+        }
+        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
+        for row in &mut adj {
+            row.sort_unstable();
+            row.dedup();
+            nb.index.extend(row.iter());
+            nb.ptr.push(nb.index.len() as u32);
+        }
+        nb.compute_mirror();
+        let mut v = || match rng.random_range(0..8) {
+            0 => -0.0,
+            _ => rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-3..4)),
+        };
+        // Lower slots hold garbage: pass A writes the upper slots only.
+        let pf: Vec<Vec3> = (0..nb.index.len()).map(|_| Vec3::new(v(), v(), v())).collect();
+        let mut force = vec![Vec3::zeros(); n];
+        gather_forces_into(&nb, &pf, &mut force);
+        for (i, f) in force.iter().enumerate() {
+            let mut acc = Vec3::zeros();
+            for s in nb.range(i) {
+                if (nb.index[s] as usize) < i {
+                    acc -= pf[nb.mirror[s] as usize];
+                } else {
+                    acc += pf[s];
+                }
+            }
+            assert_eq!(f.map(f64::to_bits), acc.map(f64::to_bits), "row {i}");
+        }
+        let total: Vec3 = force.iter().sum();
+        let scale: f64 = force.iter().map(|f| f.norm()).sum();
+        assert!(total.norm() <= 1e-13 * scale, "Σf = {total} of {scale}");
     }
 
     #[test]

@@ -38,6 +38,7 @@ mod pair_lanes;
 mod params;
 pub mod removal;
 mod state;
+mod stress_gradients;
 pub mod time_step;
 mod workspace;
 
