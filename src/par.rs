@@ -7,6 +7,13 @@
 use rayon::prelude::*;
 use std::marker::PhantomData;
 
+/// Most rows in one leaf job of a per-row pass (`with_max_len`). Rayon's adaptive splitting
+/// stops at leaves of n/4 to n/16 rows unless they are stolen, and a leaf runs start to end on
+/// one thread: on 2 threads the last leaf of pass A ran alone for ≈ 10 % of that pass's wall
+/// time (the 108 000-particle plate). With leaves this short the tail is short; rows are
+/// independent, so the split changes no result.
+pub const MAX_ROWS_PER_JOB: usize = 512;
+
 /// A slice that rayon tasks may write at disjoint indices.
 pub struct SyncSlice<'a, T> {
     ptr: *mut T,

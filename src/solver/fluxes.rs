@@ -227,7 +227,7 @@ fn pair_forces_with(
     pair_power.resize(nb.index.len(), [0.0; 2]);
     let pf = SyncSlice::new(pair_force);
     let pp = SyncSlice::new(pair_power);
-    (0..rows).into_par_iter().with_min_len(64).for_each(|i| {
+    (0..rows).into_par_iter().with_min_len(64).with_max_len(crate::par::MAX_ROWS_PER_JOB).for_each(|i| {
         // SAFETY: row i writes only its own slots.
         unsafe { lanes.row(inp, geom, nb, s_corr, i, &pf, &pp, records) };
     });
@@ -240,7 +240,7 @@ fn pair_forces_with(
 /// The sorted row's lower slots come first, so the row is two runs in slot order: the mirrors'
 /// forces subtracted, then the row's own upper slots added as they lie.
 pub fn gather_forces_into(nb: &NeighbourCsr, pair_force: &[Vec3], out: &mut [Vec3]) {
-    out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, f)| {
+    out.par_iter_mut().enumerate().with_min_len(64).with_max_len(crate::par::MAX_ROWS_PER_JOB).for_each(|(i, f)| {
         let (row, upper) = (nb.range(i), nb.upper_start(i));
         let mut acc = Vec3::zeros();
         for &m in &nb.mirror[row.start..upper] {
@@ -436,10 +436,16 @@ pub(super) fn class_forces_into(
     class_force.resize(n, [Vec3::zeros(); MAX_CLASSES]);
     let pf = &scratch.pair_force;
     let level = &p.level;
-    force.par_iter_mut().zip(class_force.par_iter_mut()).enumerate().with_min_len(64).for_each(|(i, (f, cf))| {
-        *cf = class_sums(nb, pf, row_start, top, level[i] as usize, i);
-        *f = cf[0];
-    });
+    force
+        .par_iter_mut()
+        .zip(class_force.par_iter_mut())
+        .enumerate()
+        .with_min_len(64)
+        .with_max_len(crate::par::MAX_ROWS_PER_JOB)
+        .for_each(|(i, (f, cf))| {
+            *cf = class_sums(nb, pf, row_start, top, level[i] as usize, i);
+            *f = cf[0];
+        });
     let mut power = [[0.0; 2]; MAX_CLASSES];
     for (c, pc) in power.iter_mut().enumerate().take(top + 1) {
         let (a, b) = (nb.ptr[row_start[c]] as usize, nb.ptr[row_start[c + 1]] as usize);

@@ -80,8 +80,12 @@ fn gradients<const ADVANCE: bool>(
     let avx2 = lanes_available();
     let first = rows.start;
     let (out, minv, volume) = (&mut out[rows.clone()], &mut minv[rows.clone()], &mut volume[rows]);
-    out.par_iter_mut().zip(minv.par_iter_mut()).zip(volume.par_iter_mut()).enumerate().for_each(
-        |(k, ((l, mi_out), vol))| {
+    out.par_iter_mut()
+        .zip(minv.par_iter_mut())
+        .zip(volume.par_iter_mut())
+        .enumerate()
+        .with_max_len(crate::par::MAX_ROWS_PER_JOB)
+        .for_each(|(k, ((l, mi_out), vol))| {
             let i = first + k;
             let (mut lu, mut m, rate) = match avx2 {
                 // SAFETY: lanes_available() checked the CPU.
@@ -102,8 +106,7 @@ fn gradients<const ADVANCE: bool>(
             };
             *l = lu * mi;
             *mi_out = mi;
-        },
-    );
+        });
 }
 
 /// Whether the CPU runs [`avx::row_sums`] (the same bits as [`row_sums`]).

@@ -43,23 +43,25 @@ pub(super) fn stress_gradient_rows_into(
 ) {
     let avx2 = lanes_available();
     out.resize(p.len(), [Vec3::zeros(); 7]);
-    out[..rows].par_iter_mut().enumerate().with_min_len(64).for_each(|(i, g)| {
-        if geom.boundary_area[i] > 0.0 {
-            // Surface particles take no curvature correction (see the fluxes' module docs).
-            *g = [Vec3::zeros(); 7];
-            return;
-        }
-        let acc = match avx2 {
-            // SAFETY: lanes_available() checked the CPU.
-            #[cfg(target_arch = "x86_64")]
-            true => unsafe { avx::row_sums(geom, nb, p, s, i) },
-            _ => row_sums(geom, nb, p, s, i),
-        };
-        let t = minv[i].transpose() * (0.5 / volume[i]);
-        for k in 0..7 {
-            g[k] = t * acc[k];
-        }
-    });
+    out[..rows].par_iter_mut().enumerate().with_min_len(64).with_max_len(crate::par::MAX_ROWS_PER_JOB).for_each(
+        |(i, g)| {
+            if geom.boundary_area[i] > 0.0 {
+                // Surface particles take no curvature correction (see the fluxes' module docs).
+                *g = [Vec3::zeros(); 7];
+                return;
+            }
+            let acc = match avx2 {
+                // SAFETY: lanes_available() checked the CPU.
+                #[cfg(target_arch = "x86_64")]
+                true => unsafe { avx::row_sums(geom, nb, p, s, i) },
+                _ => row_sums(geom, nb, p, s, i),
+            };
+            let t = minv[i].transpose() * (0.5 / volume[i]);
+            for k in 0..7 {
+                g[k] = t * acc[k];
+            }
+        },
+    );
 }
 
 /// Whether the CPU runs [`avx::row_sums`] (the same bits as [`row_sums`]).
