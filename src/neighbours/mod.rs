@@ -28,6 +28,9 @@ pub struct NeighbourCsr {
     pub index: Vec<u32>,
     /// Slot of the reverse entry.
     pub mirror: Vec<u32>,
+    /// First slot of each row whose neighbour index is above the row's ([`Self::upper_start`]),
+    /// filled with `mirror` (empty: found by binary search instead).
+    pub upper: Vec<u32>,
 }
 
 impl NeighbourCsr {
@@ -44,6 +47,11 @@ impl NeighbourCsr {
     /// lower slots `j < i` are `range(i).start..upper_start(i)`, the upper ones the rest.
     #[inline]
     pub fn upper_start(&self, i: usize) -> usize {
+        if self.upper.len() == self.n() {
+            let u = self.upper[i] as usize;
+            debug_assert_eq!(u, self.lower_end(i, i), "upper of row {i} out of step with the row");
+            return u;
+        }
         self.lower_end(i, i)
     }
     /// The end of row `i`'s prefix of neighbours with index below `bound` (rows are sorted).
@@ -56,13 +64,15 @@ impl NeighbourCsr {
     pub fn pairs(&self) -> usize {
         self.index.len() / 2
     }
-    /// Fills `mirror` from `ptr` and `index` (binary search in the sorted rows).
+    /// Fills `mirror` and `upper` from `ptr` and `index` (binary search in the sorted rows).
     pub fn compute_mirror(&mut self) {
         let n = self.n();
         resize_with_slack(&mut self.mirror, self.index.len(), 0);
+        resize_with_slack(&mut self.upper, n, 0);
         let ptr = &self.ptr;
         let index = &self.index;
         let mirror = crate::par::SyncSlice::new(&mut self.mirror);
+        let upper = crate::par::SyncSlice::new(&mut self.upper);
         (0..n).into_par_iter().for_each(|i| {
             for s in ptr[i] as usize..ptr[i + 1] as usize {
                 let j = index[s] as usize;
@@ -70,6 +80,8 @@ impl NeighbourCsr {
                 // SAFETY: slot s belongs to row i only; rows are processed by one task each.
                 unsafe { mirror.write(s, m) };
             }
+            // SAFETY: entry i belongs to row i only.
+            unsafe { upper.write(i, upper_slot(ptr, index, i)) };
         });
     }
     /// `true` when every slot has a valid reverse entry.
@@ -241,6 +253,7 @@ fn rewrite_rows(
     let acc = row_pointers_into(length, &mut out.ptr);
     resize_with_slack(&mut out.index, acc as usize, 0);
     resize_with_slack(&mut out.mirror, acc as usize, 0);
+    resize_with_slack(&mut out.upper, n, 0);
     let ptr = &out.ptr;
     {
         let idx = crate::par::SyncSlice::new(&mut out.index);
@@ -263,6 +276,7 @@ fn rewrite_rows(
     }
     let index = &out.index;
     let mirror = crate::par::SyncSlice::new(&mut out.mirror);
+    let upper = crate::par::SyncSlice::new(&mut out.upper);
     (0..n).into_par_iter().with_min_len(64).for_each(|i| {
         let (start, end) = (ptr[i] as usize, ptr[i + 1] as usize);
         for s in start..end {
@@ -276,7 +290,15 @@ fn rewrite_rows(
             // SAFETY: slot s belongs to row i only; rows are processed by one task each.
             unsafe { mirror.write(s, m) };
         }
+        // SAFETY: entry i belongs to row i only.
+        unsafe { upper.write(i, upper_slot(ptr, index, i)) };
     });
+}
+
+/// The first slot of sorted row `i` whose neighbour index is above `i`.
+fn upper_slot(ptr: &[u32], index: &[u32], i: usize) -> u32 {
+    let (start, end) = (ptr[i] as usize, ptr[i + 1] as usize);
+    (start + index[start..end].partition_point(|&j| (j as usize) < i)) as u32
 }
 
 /// CSR row pointers of rows with these lengths (`ptr[0] = 0`, `ptr[i+1] = ptr[i] + length[i]`);
@@ -392,6 +414,7 @@ impl NeighbourSearch {
             sp.ptr.reserve(e.ptr.capacity().saturating_sub(sp.ptr.len()));
             sp.index.reserve(e.index.capacity().saturating_sub(sp.index.len()));
             sp.mirror.reserve(e.mirror.capacity().saturating_sub(sp.mirror.len()));
+            sp.upper.reserve(e.upper.capacity().saturating_sub(sp.upper.len()));
         }
         kind
     }
