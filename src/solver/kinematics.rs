@@ -159,6 +159,22 @@ mod avx {
         unsafe { _mm256_maskload_pd(v.as_ptr(), _mm256_setr_epi64x(-1, -1, -1, 0)) }
     }
 
+    /// `Γᵢⱼ·uⱼ − Γⱼᵢ·uᵢ` (`Geometry::volume_rate_slot`) from the three-lane vectors: each dot
+    /// product `(a₀b₀ + a₁b₁) + a₂b₂` in the scalar order. Lane 3 of the products is set to −0,
+    /// which leaves any sum unchanged (`x + (−0) = x`, signed zeros included), so the pairwise
+    /// horizontal add gives `a₀b₀ + a₁b₁` and `a₂b₂` exactly.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn volume_rate_term(g_in: __m256d, uj: __m256d, g_on: __m256d, ui: __m256d) -> f64 {
+        let minus_zero = _mm256_set1_pd(-0.0);
+        let pj = _mm256_blend_pd::<0b1000>(_mm256_mul_pd(g_in, uj), minus_zero);
+        let pi = _mm256_blend_pd::<0b1000>(_mm256_mul_pd(g_on, ui), minus_zero);
+        // (a₀b₀ + a₁b₁, c₀d₀ + c₁d₁, a₂b₂, c₂d₂), then (Γᵢⱼ·uⱼ, Γⱼᵢ·uᵢ).
+        let h = _mm256_hadd_pd(pj, pi);
+        let dots = _mm_add_pd(_mm256_castpd256_pd128(h), _mm256_extractf128_pd::<1>(h));
+        _mm_cvtsd_f64(_mm_sub_sd(dots, _mm_unpackhi_pd(dots, dots)))
+    }
+
     /// See [`super::row_sums`]; the products in row-major order of `lu` then `m`:
     /// entry `3r + c` of `lu` is `Δu_r β_c`, entry `9 + 3r + c` is `Δx_r β_c`.
     ///
@@ -177,12 +193,13 @@ mod avx {
         let (ui, xi) = (load3(&u[i]), load3(&x[i]));
         for s in nb.range(i) {
             let j = nb.index[s] as usize;
-            if ADVANCE {
-                rate += geom.volume_rate_slot(s, &u[j], &u[i]);
-            }
             debug_assert!(geom.gamma_in[s] == geom.gamma_on[nb.mirror[s] as usize], "gamma_in out of step at slot {s}");
-            let b = _mm256_sub_pd(load3(&geom.gamma_in[s]), load3(&geom.gamma_on[s]));
-            let du = _mm256_sub_pd(load3(&u[j]), ui);
+            let (g_in, g_on, uj) = (load3(&geom.gamma_in[s]), load3(&geom.gamma_on[s]), load3(&u[j]));
+            if ADVANCE {
+                rate += volume_rate_term(g_in, uj, g_on, ui);
+            }
+            let b = _mm256_sub_pd(g_in, g_on);
+            let du = _mm256_sub_pd(uj, ui);
             let dx = _mm256_sub_pd(load3(&x[j]), xi);
             // β in the column patterns (0 1 2 0), (1 2 0 1), (2 0 1 2) of the five vectors.
             let b0 = _mm256_permute4x64_pd::<0b00_10_01_00>(b);
