@@ -6,6 +6,7 @@
 //! momentum flux uses the matching corrected pair vectors (see [`super::fluxes`]), which keeps
 //! it antisymmetric (momentum) and paired with this gradient (energy).
 
+use super::lanes_available;
 use crate::geometry::Geometry;
 use crate::math::{Mat3, Vec3};
 use crate::neighbours::NeighbourCsr;
@@ -107,15 +108,6 @@ fn gradients<const ADVANCE: bool>(
             *l = lu * mi;
             *mi_out = mi;
         });
-}
-
-/// Whether the CPU runs [`avx::row_sums`] (the same bits as [`row_sums`]).
-fn lanes_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        return true;
-    }
-    false
 }
 
 /// Row `i`'s sums `Σⱼ (uⱼ − uᵢ) ⊗ βᵢⱼ` and `Σⱼ (xⱼ − xᵢ) ⊗ βᵢⱼ` in slot order (from zero), and
@@ -234,8 +226,9 @@ mod avx {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    use super::super::test_graphs::{graph_with_gamma, signed_vec3};
     use super::*;
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
 
     /// The AVX2 row sums equal the scalar ones bit for bit (every row of a 17-particle graph
     /// with random positions, velocities and Γ, zeros and signed zeros among them), with and
@@ -248,24 +241,10 @@ mod tests {
         }
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let n: usize = 17;
-        let mut v = |scale: f64| match rng.random_range(0..8) {
-            0 => 0.0,
-            1 => -0.0,
-            _ => rng.random_range(-1.0..1.0) * scale,
-        };
-        let mut vec3 = |scale: f64| Vec3::new(v(scale), v(scale), v(scale));
-        let x: Vec<Vec3> = (0..n).map(|_| vec3(1e-5)).collect();
-        let u: Vec<Vec3> = (0..n).map(|_| vec3(30.0)).collect();
-        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
-        for i in 0..n {
-            nb.index.extend((0..n).filter(|&j| j != i && (i + j) % 3 != 0).map(|j| j as u32));
-            nb.ptr.push(nb.index.len() as u32);
-        }
-        nb.compute_mirror();
-        let mut geom = Geometry::default();
-        geom.gamma_on = (0..nb.index.len()).map(|_| vec3(1e-10)).collect();
-        geom.gamma_in = (0..nb.index.len()).map(|k| geom.gamma_on[nb.mirror[k] as usize]).collect();
-        geom.boundary_vector = (0..n).map(|_| vec3(1e-10)).collect();
+        let x: Vec<Vec3> = (0..n).map(|_| signed_vec3(&mut rng, 1e-5)).collect();
+        let u: Vec<Vec3> = (0..n).map(|_| signed_vec3(&mut rng, 30.0)).collect();
+        let (nb, mut geom) = graph_with_gamma(&mut rng, n, |i, j| (i + j) % 3 != 0, 1e-10);
+        geom.boundary_vector = (0..n).map(|_| signed_vec3(&mut rng, 1e-10)).collect();
         let bits = |(a, b, r): (Mat3, Mat3, f64)| {
             a.iter().chain(b.iter()).map(|v| v.to_bits()).chain([r.to_bits()]).collect::<Vec<u64>>()
         };

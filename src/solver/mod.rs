@@ -649,6 +649,60 @@ impl Solver {
     }
 }
 
+/// Whether the CPU runs the AVX2 lanes of the row passes (kinematics, stress gradients, pass
+/// A), each of which gives its scalar loop's bits.
+fn lanes_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        return true;
+    }
+    false
+}
+
+/// Random graphs and fields for the tests of the lanes against their scalar loops.
+#[cfg(test)]
+mod test_graphs {
+    use crate::geometry::Geometry;
+    use crate::math::Vec3;
+    use crate::neighbours::NeighbourCsr;
+    use rand::Rng;
+
+    /// A value in (−scale, scale), exact zero and −0 one time in eight each.
+    pub(super) fn signed_value(rng: &mut impl Rng, scale: f64) -> f64 {
+        match rng.random_range(0..8) {
+            0 => 0.0,
+            1 => -0.0,
+            _ => rng.random_range(-1.0..1.0) * scale,
+        }
+    }
+
+    /// A vector of three [`signed_value`]s.
+    pub(super) fn signed_vec3(rng: &mut impl Rng, scale: f64) -> Vec3 {
+        Vec3::new(signed_value(rng, scale), signed_value(rng, scale), signed_value(rng, scale))
+    }
+
+    /// The sorted symmetric graph of `n` particles with the pairs where `pair(i, j)` holds
+    /// (symmetric in i and j), and Γ of [`signed_vec3`]s of `scale` with each slot's `Γᵢⱼ`
+    /// equal to its mirror's `Γⱼᵢ`.
+    pub(super) fn graph_with_gamma(
+        rng: &mut impl Rng,
+        n: usize,
+        pair: impl Fn(usize, usize) -> bool,
+        scale: f64,
+    ) -> (NeighbourCsr, Geometry) {
+        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
+        for i in 0..n {
+            nb.index.extend((0..n).filter(|&j| j != i && pair(i, j)).map(|j| j as u32));
+            nb.ptr.push(nb.index.len() as u32);
+        }
+        nb.compute_mirror();
+        let mut geom = Geometry::default();
+        geom.gamma_on = (0..nb.index.len()).map(|_| signed_vec3(rng, scale)).collect();
+        geom.gamma_in = (0..nb.index.len()).map(|k| geom.gamma_on[nb.mirror[k] as usize]).collect();
+        (nb, geom)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -478,7 +478,7 @@ impl Lanes {
     /// The widest kind this CPU runs.
     pub(super) fn detect() -> Lanes {
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
+        if super::lanes_available() {
             return Lanes::Avx2;
         }
         Lanes::Scalar

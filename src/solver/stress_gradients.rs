@@ -8,6 +8,7 @@
 //! slot go through [`avx::row_sums`] in seven vector operations: each entry is the same product
 //! added to the same running sum in slot order, so the bits are those of [`row_sums`].
 
+use super::lanes_available;
 use crate::geometry::Geometry;
 use crate::math::{Mat3, SymTensor3, Vec3};
 use crate::neighbours::NeighbourCsr;
@@ -62,15 +63,6 @@ pub(super) fn stress_gradient_rows_into(
             }
         },
     );
-}
-
-/// Whether the CPU runs [`avx::row_sums`] (the same bits as [`row_sums`]).
-fn lanes_available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        return true;
-    }
-    false
 }
 
 /// Row `i`'s sums `Σⱼ (qⱼ − qᵢ) βᵢⱼ` of the seven scalars, in slot order from zero.
@@ -169,6 +161,7 @@ mod avx {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    use super::super::test_graphs::{graph_with_gamma, signed_value};
     use super::*;
     use rand::{Rng, SeedableRng};
 
@@ -182,23 +175,10 @@ mod tests {
         }
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let n: usize = 19;
-        let mut v = |scale: f64| match rng.random_range(0..8) {
-            0 => 0.0,
-            1 => -0.0,
-            _ => rng.random_range(-1.0..1.0) * scale,
-        };
-        let p: Vec<f64> = (0..n).map(|_| v(1e9)).collect();
-        let s: Vec<SymTensor3> = (0..n).map(|_| SymTensor3(std::array::from_fn(|_| v(1e8)))).collect();
-        let mut vec3 = |scale: f64| Vec3::new(v(scale), v(scale), v(scale));
-        let mut nb = NeighbourCsr { ptr: vec![0], ..Default::default() };
-        for i in 0..n {
-            nb.index.extend((0..n).filter(|&j| j != i && (i + j) % 5 != 0 && (i * j) % 7 != 3).map(|j| j as u32));
-            nb.ptr.push(nb.index.len() as u32);
-        }
-        nb.compute_mirror();
-        let mut geom = Geometry::default();
-        geom.gamma_on = (0..nb.index.len()).map(|_| vec3(1e-10)).collect();
-        geom.gamma_in = (0..nb.index.len()).map(|k| geom.gamma_on[nb.mirror[k] as usize]).collect();
+        let p: Vec<f64> = (0..n).map(|_| signed_value(&mut rng, 1e9)).collect();
+        let s: Vec<SymTensor3> =
+            (0..n).map(|_| SymTensor3(std::array::from_fn(|_| signed_value(&mut rng, 1e8)))).collect();
+        let (nb, geom) = graph_with_gamma(&mut rng, n, |i, j| (i + j) % 5 != 0 && (i * j) % 7 != 3, 1e-10);
         let bits = |g: [Vec3; 7]| g.iter().flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect::<Vec<u64>>();
         let mut nonzero = false;
         for i in 0..n {
