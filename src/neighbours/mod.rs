@@ -57,8 +57,7 @@ impl NeighbourCsr {
     /// The end of row `i`'s prefix of neighbours with index below `bound` (rows are sorted).
     #[inline]
     pub fn lower_end(&self, i: usize, bound: usize) -> usize {
-        let row = self.range(i);
-        row.start + self.index[row].partition_point(|&j| (j as usize) < bound)
+        prefix_end(&self.ptr, &self.index, i, bound)
     }
     /// Number of unique pairs (each is stored twice).
     pub fn pairs(&self) -> usize {
@@ -295,10 +294,16 @@ fn rewrite_rows(
     });
 }
 
+/// The end of sorted row `i`'s prefix of neighbours with index below `bound`.
+#[inline]
+fn prefix_end(ptr: &[u32], index: &[u32], i: usize, bound: usize) -> usize {
+    let (start, end) = (ptr[i] as usize, ptr[i + 1] as usize);
+    start + index[start..end].partition_point(|&j| (j as usize) < bound)
+}
+
 /// The first slot of sorted row `i` whose neighbour index is above `i`.
 fn upper_slot(ptr: &[u32], index: &[u32], i: usize) -> u32 {
-    let (start, end) = (ptr[i] as usize, ptr[i + 1] as usize);
-    (start + index[start..end].partition_point(|&j| (j as usize) < i)) as u32
+    prefix_end(ptr, index, i, i) as u32
 }
 
 /// CSR row pointers of rows with these lengths (`ptr[0] = 0`, `ptr[i+1] = ptr[i] + length[i]`);

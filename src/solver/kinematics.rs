@@ -140,16 +140,9 @@ fn row_sums<const ADVANCE: bool>(
 /// product added to the same running sum in slot order, so the bits are the scalar ones.
 #[cfg(target_arch = "x86_64")]
 mod avx {
+    use super::super::load3;
     use super::{Geometry, Mat3, NeighbourCsr, Vec3};
     use std::arch::x86_64::*;
-
-    /// The three components of `v` in lanes 0–2 (lane 3 zero), without reading past them.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn load3(v: &Vec3) -> __m256d {
-        // SAFETY: the mask reads lanes 0–2 only, the three f64 of `v`.
-        unsafe { _mm256_maskload_pd(v.as_ptr(), _mm256_setr_epi64x(-1, -1, -1, 0)) }
-    }
 
     /// `Γᵢⱼ·uⱼ − Γⱼᵢ·uᵢ` (`Geometry::volume_rate_slot`) from the three-lane vectors: each dot
     /// product `(a₀b₀ + a₁b₁) + a₂b₂` in the scalar order. Lane 3 of the products is set to −0,

@@ -659,6 +659,17 @@ fn lanes_available() -> bool {
     false
 }
 
+/// The three components of `v` in lanes 0–2 (lane 3 zero), without reading past them: the
+/// load of the AVX2 row passes (kinematics, stress gradients).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+fn load3(v: &crate::math::Vec3) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    // SAFETY: the mask reads lanes 0–2 only, the three f64 of `v`.
+    unsafe { _mm256_maskload_pd(v.as_ptr(), _mm256_setr_epi64x(-1, -1, -1, 0)) }
+}
+
 /// Random graphs and fields for the tests of the lanes against their scalar loops.
 #[cfg(test)]
 mod test_graphs {

@@ -87,16 +87,9 @@ fn row_sums(geom: &Geometry, nb: &NeighbourCsr, p: &[f64], s: &[SymTensor3], i: 
 /// two-lane vector. `b * d` of the scalar loop is `b_c · d` per component, the same product.
 #[cfg(target_arch = "x86_64")]
 mod avx {
+    use super::super::load3;
     use super::{Geometry, NeighbourCsr, SymTensor3, Vec3};
     use std::arch::x86_64::*;
-
-    /// The three components of `v` in lanes 0–2 (lane 3 zero), without reading past them.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn load3(v: &Vec3) -> __m256d {
-        // SAFETY: the mask reads lanes 0–2 only, the three f64 of `v`.
-        unsafe { _mm256_maskload_pd(v.as_ptr(), _mm256_setr_epi64x(-1, -1, -1, 0)) }
-    }
 
     /// See [`super::row_sums`].
     ///
