@@ -36,7 +36,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import sweep_plots as sp  # noqa: E402
 
-STUDIES = ["models", "damage-sets", "friction", "velocity", "resolution"]
+#: ``damage-friction`` is not one of the study's figures: set B with μ = 0.5, the investigation of
+#: result 4 (the study does not state the μ of its Figure 7).
+STUDIES = ["models", "damage-sets", "damage-friction", "friction", "velocity", "resolution"]
 
 #: The case parameters a figure may select on, with the key path in ``case.toml``.
 PARAMS = {
@@ -197,6 +199,8 @@ def make_figures(runs: list[Run], fig_dir: Path) -> dict[str, Path]:
           if r.is_original_set()], []),
         ("fig7-damage-sets", "plot_damage_sets", [sp.D2, sp.D3, sp.ANGLE],
          select(runs, spacing, model="johnson-cook", **frictionless), []),
+        ("fig7b-damage-sets-friction", "plot_damage_sets", [sp.D2, sp.D3, sp.ANGLE],
+         select(runs, spacing, model="johnson-cook", mu=0.5, speed=STUDY_SPEED), []),
         ("fig8-velocity", "plot_velocity", [sp.D2, sp.D3, sp.VELOCITY],
          select(runs, spacing, model="johnson-cook", mu=0.0, angle=45.0), []),
     ]
@@ -328,9 +332,17 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
         best = max(b, key=lambda a: b[a].num("erosion_rate_mg_per_g"))
         parts.append(f"set B maximum at {best:g}° ({rate_str(b[best])} mg/g) over {len(b)} angles")
         ok.append(math.isclose(best, 45.0))
+    # The study does not state Figure 7's μ: set B with μ = 0.5 (damage-friction), reported beside
+    # the frictionless verdict, not in it.
+    bf = {float(r.get(sp.ANGLE)): r for r in select(runs, spacing, model="johnson-cook", mu=0.5, speed=STUDY_SPEED)
+          if math.isclose(r.get(sp.D2), 0.27) and math.isclose(r.get(sp.D3), 1.2)}
+    if bf:
+        best = max(bf, key=lambda a: bf[a].num("erosion_rate_mg_per_g"))
+        parts.append("with μ = 0.5: " + ", ".join(f"{a:g}° {rate_str(bf[a])}" for a in sorted(bf))
+                     + (f" mg/g, maximum at {best:g}° over {len(bf)} angles" if len(bf) >= 2 else " mg/g"))
     verdict = ("agree" if all(ok) else "disagree") if len(ok) == 2 else "not run yet"
     out.append(("4", "Raising D3 raises the failure strain, most at high angles; set B erodes most at 45°",
-                "; ".join(parts) or "—", f"{verdict} (rule: failure strain non-decreasing in D3 and set B's maximum at 45°)"))
+                "; ".join(parts) or "—", f"{verdict} (rule, at μ = 0: failure strain non-decreasing in D3 and set B's maximum at 45°)"))
 
     # 5. Power law in speed, exponent near 2.35 for sets B and C.
     fit_csv = fig_dir / "fig8-velocity.csv"
@@ -367,6 +379,8 @@ FIGURE_TEXT = {
                       ["fig2-5-models.png", "fig2-5-models_failure.png"]),
     "fig6-friction": ("Figure 6: friction (J-C and C-S, μ = 0, 0.5, 1.0)", ["fig6-friction.png"]),
     "fig7-damage-sets": ("Figure 7: J-C damage sets (μ = 0)", ["fig7-damage-sets.png"]),
+    "fig7b-damage-sets-friction": ("Figure 7 with friction (not the study's): J-C damage sets at μ = 0.5",
+                                   ["fig7b-damage-sets-friction.png"]),
     "fig8-velocity": ("Figure 8: erosion against speed at 45° with power-law fits (μ = 0)", ["fig8-velocity.png"]),
 }
 
