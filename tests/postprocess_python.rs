@@ -162,6 +162,7 @@ fn python_postprocessing_reads_rust_output() {
         mean_ultimate_stress_pa: Some(1.3e9),
         mean_failure_plastic_strain: Some(0.35),
         mean_stress_at_failure_pa: Some(1.2e9),
+        mean_triaxiality_at_failure: Some(0.9),
         timed_out_impacts: 0,
         failures_at_strain_floor: 0,
         crater_depth_m: 0.0,

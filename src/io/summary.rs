@@ -133,6 +133,12 @@ pub struct ImpactRecord {
     /// `None` for impacts recorded before the field existed (an empty CSV cell).
     #[serde(default)]
     pub max_damage: Option<f64>,
+    /// Mean stress triaxiality `η = p/σ_vm` in the failure step of the particles removed by
+    /// damage in this impact (–, pressure positive in compression: > 0 compressive, −⅓
+    /// uniaxial tension); `None` when none failed and for impacts recorded before the field
+    /// existed.
+    #[serde(default)]
+    pub mean_triaxiality_at_failure: Option<f64>,
 }
 
 /// The run's figures, `summary.json` (contracts.md lists the minimum fields; all are here).
@@ -183,6 +189,10 @@ pub struct Summary {
     /// Mean von Mises stress in the failure step over all particles removed by damage (Pa).
     #[serde(rename = "mean_stress_at_failure_Pa", default)]
     pub mean_stress_at_failure_pa: Option<f64>,
+    /// Mean stress triaxiality `η = p/σ_vm` in the failure step over all particles removed by
+    /// damage (–, [`ImpactRecord::mean_triaxiality_at_failure`]).
+    #[serde(default)]
+    pub mean_triaxiality_at_failure: Option<f64>,
     /// Particles removed by damage whose failure strain in the failure step was the J-C floor
     /// (`johnson-cook.damage.min_failure_strain`) rather than the formula.
     #[serde(default)]
@@ -265,6 +275,7 @@ impl Summary {
             mean_ultimate_stress_pa: None,
             mean_failure_plastic_strain: None,
             mean_stress_at_failure_pa: None,
+            mean_triaxiality_at_failure: None,
             timed_out_impacts: 0,
             failures_at_strain_floor: 0,
             crater_depth_m: 0.0,
@@ -320,6 +331,7 @@ pub fn impacts_csv_header() -> Vec<String> {
         h.push(n.to_string());
     }
     h.push("max_damage".to_string());
+    h.push("mean_triaxiality_at_failure".to_string());
     h
 }
 
@@ -373,6 +385,7 @@ pub fn impacts_csv_text(impacts: &[ImpactRecord]) -> String {
             fields.push(format_f64(v));
         }
         fields.push(r.max_damage.map(format_f64).unwrap_or_default());
+        fields.push(r.mean_triaxiality_at_failure.map(format_f64).unwrap_or_default());
         let _ = writeln!(s, "{}", fields.join(","));
     }
     s
@@ -390,12 +403,9 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
     let mut lines = text.lines();
     let header = lines.next().ok_or_else(|| IoError::new(&path, "empty file, no header"))?;
     let columns = impacts_csv_header();
-    // Files written before `max_damage` existed (its last column) read with the field empty.
-    let n_cols = if header == columns.join(",") {
-        columns.len()
-    } else if header == columns[..columns.len() - 1].join(",") {
-        columns.len() - 1
-    } else {
+    // Files written before the last columns existed (`max_damage`, then
+    // `mean_triaxiality_at_failure`) read with those fields empty.
+    let Some(n_cols) = (columns.len() - 2..=columns.len()).rev().find(|&k| header == columns[..k].join(",")) else {
         return Err(IoError::new(&path, format!("unexpected header {header:?}")));
     };
     let mut out = Vec::new();
@@ -451,6 +461,7 @@ pub fn read_impacts_csv(dir: &Path) -> Result<Vec<ImpactRecord>, IoError> {
             lip_height_m: num(38)?,
             crater_volume_m3: num(39)?,
             max_damage: if n_cols > 40 { opt(40)? } else { None },
+            mean_triaxiality_at_failure: if n_cols > 41 { opt(41)? } else { None },
         });
     }
     Ok(out)
@@ -515,6 +526,7 @@ mod tests {
                     lip_height_m: 1e-7 * r(),
                     crater_volume_m3: 1e-16 * r(),
                     max_damage: (i != 1).then(&mut r),
+                    mean_triaxiality_at_failure: failed.then(|| 2.0 * r() - 1.0),
                 }
             })
             .collect()
@@ -543,6 +555,7 @@ mod tests {
             mean_ultimate_stress_pa: Some(1.2e9),
             mean_failure_plastic_strain: None,
             mean_stress_at_failure_pa: None,
+            mean_triaxiality_at_failure: None,
             timed_out_impacts: 0,
             failures_at_strain_floor: 0,
             crater_depth_m: 0.0,
@@ -665,7 +678,7 @@ mod tests {
         // Columns added later come after the older ones, so readers by position keep working.
         let pos = |n: &str| h.iter().position(|c| c == n).unwrap();
         assert!(pos("cumulative_eroded_mass_kg") < pos("lost_domain_mass_kg"));
-        assert_eq!(h.last().map(String::as_str), Some("max_damage"));
+        assert_eq!(&h[h.len() - 2..], ["max_damage", "mean_triaxiality_at_failure"]);
         // Every JSON key of an impact appears as a column (vectors as _x/_y/_z).
         let v = serde_json::to_value(&sample_impacts(3, 2)[2]).unwrap();
         for (k, val) in v.as_object().unwrap() {
@@ -679,22 +692,31 @@ mod tests {
         assert_eq!(v.as_object().unwrap().len() + 2 * 5, h.len(), "no extra columns");
     }
 
-    /// A run folder written before `max_damage` existed (one column fewer) still reads, with
-    /// the field empty and everything else as written; a resumed run then rewrites it whole.
+    /// A run folder written before `mean_triaxiality_at_failure` existed (one column fewer),
+    /// or before `max_damage` too (two fewer), still reads, with those fields empty and
+    /// everything else as written; a resumed run then rewrites it whole.
     #[test]
-    fn impacts_written_before_the_max_damage_column_read_with_it_empty() {
+    fn impacts_written_before_the_last_columns_read_with_them_empty() {
         let d = scratch("old-header");
         let impacts = sample_impacts(4, 5);
         let text = impacts_csv_text(&impacts);
-        let old: String =
-            text.lines().map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_owned() + "\n").collect();
-        std::fs::write(d.join(IMPACTS_FILE), old).unwrap();
+        let drop_last = |t: &str| -> String {
+            t.lines().map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_owned() + "\n").collect()
+        };
+        let one_fewer = drop_last(&text);
+        std::fs::write(d.join(IMPACTS_FILE), &one_fewer).unwrap();
         let back = read_impacts_csv(&d).unwrap();
         assert_eq!(back.len(), impacts.len());
         for (a, b) in back.iter().zip(&impacts) {
-            assert_eq!(a.max_damage, None);
-            assert_eq!(*a, ImpactRecord { max_damage: None, ..b.clone() });
+            assert_eq!(*a, ImpactRecord { mean_triaxiality_at_failure: None, ..b.clone() });
         }
+        std::fs::write(d.join(IMPACTS_FILE), drop_last(&one_fewer)).unwrap();
+        let back = read_impacts_csv(&d).unwrap();
+        for (a, b) in back.iter().zip(&impacts) {
+            assert_eq!(*a, ImpactRecord { max_damage: None, mean_triaxiality_at_failure: None, ..b.clone() });
+        }
+        std::fs::write(d.join(IMPACTS_FILE), drop_last(&drop_last(&one_fewer))).unwrap();
+        assert!(read_impacts_csv(&d).is_err(), "three columns fewer is not a known header");
         let _ = std::fs::remove_dir_all(&d);
     }
 

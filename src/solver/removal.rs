@@ -120,6 +120,7 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
                 beside[j] = keep[j];
             }
             let st = p.plastic[i];
+            let eta = triaxiality(p.pressure[i], p.stress_dev[i].von_mises(), g);
             removed_mass += p.mass[i];
             removed_domain += p.density[i] * p.volume[i];
             world.energy.removed +=
@@ -131,10 +132,8 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
                 ultimate_stress: st.peak_von_mises,
                 stress_at_failure: p.stress_dev[i].von_mises(),
                 failure_strain: st.eqps,
-                at_strain_floor: !fragment && {
-                    let eta = triaxiality(p.pressure[i], p.stress_dev[i].von_mises(), g);
-                    solver.material.damage.at_floor(eta, st.eqps_rate)
-                },
+                triaxiality: eta,
+                at_strain_floor: !fragment && solver.material.damage.at_floor(eta, st.eqps_rate),
                 fragment,
             });
         }

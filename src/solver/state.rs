@@ -46,6 +46,11 @@ pub struct FailureRecord {
     pub stress_at_failure: f64,
     /// Equivalent plastic strain at failure (–).
     pub failure_strain: f64,
+    /// Stress triaxiality `η = p/σ_vm` in the step the particle failed (–, pressure positive
+    /// in compression, [`crate::material::damage::triaxiality`]): the state J-C's D3 acts on,
+    /// `ε_f = D1 + D2 exp(D3 η)`. 0 for records written before the field existed.
+    #[serde(default)]
+    pub triaxiality: f64,
     /// The failure strain of the failure step was the model's floor (J-C in strong tension,
     /// [`crate::material::JohnsonCookDamage::min_failure_strain`]), not its formula.
     #[serde(default)]
