@@ -269,6 +269,7 @@ fn failures_at_the_johnson_cook_strain_floor_are_flagged() {
         assert!((f.stress_at_failure - 1.0e9).abs() < 1e-3, "stress at failure {:e}", f.stress_at_failure);
         // The failure step's η = p/σ_vm is recorded: −0.6 for the particle in tension, 0 else.
         let eta = if f.id == id_tension { -0.6 } else { 0.0 };
-        assert!((f.triaxiality - eta).abs() < 1e-12, "particle {}: η {} (expected {eta})", f.id, f.triaxiality);
+        let got = f.triaxiality.unwrap_or(f64::NAN);
+        assert!((got - eta).abs() < 1e-12, "particle {}: η {got} (expected {eta})", f.id);
     }
 }

@@ -195,7 +195,7 @@ pub fn impact_record(
         crater_volume_m3: 0.0,
         // The maximum is order-independent, so the record does not depend on threads.
         max_damage: Some(w.particles.plastic.iter().map(|p| p.damage).fold(0.0, f64::max)),
-        mean_triaxiality_at_failure: mean(dmg().map(|f| f.triaxiality)),
+        mean_triaxiality_at_failure: mean(dmg().filter_map(|f| f.triaxiality)),
     }
 }
 

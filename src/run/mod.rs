@@ -521,7 +521,7 @@ pub fn build_summary(sim: &Simulation, status: RunStatus, reason: Option<String>
         mean_ultimate_stress_pa: mean(damage_failures().map(|f| f.ultimate_stress)),
         mean_failure_plastic_strain: mean(damage_failures().map(|f| f.failure_strain)),
         mean_stress_at_failure_pa: mean(damage_failures().map(|f| f.stress_at_failure)),
-        mean_triaxiality_at_failure: mean(damage_failures().map(|f| f.triaxiality)),
+        mean_triaxiality_at_failure: mean(damage_failures().filter_map(|f| f.triaxiality)),
         timed_out_impacts: sim.state.impacts.iter().filter(|r| r.timed_out).count(),
         failures_at_strain_floor: damage_failures().filter(|f| f.at_strain_floor).count(),
         crater_depth_m: sim.state.impacts.last().map_or(0.0, |r| r.crater_depth_m),

@@ -132,7 +132,7 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
                 ultimate_stress: st.peak_von_mises,
                 stress_at_failure: p.stress_dev[i].von_mises(),
                 failure_strain: st.eqps,
-                triaxiality: eta,
+                triaxiality: Some(eta),
                 at_strain_floor: !fragment && solver.material.damage.at_floor(eta, st.eqps_rate),
                 fragment,
             });

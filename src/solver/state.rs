@@ -48,9 +48,10 @@ pub struct FailureRecord {
     pub failure_strain: f64,
     /// Stress triaxiality `η = p/σ_vm` in the step the particle failed (–, pressure positive
     /// in compression, [`crate::material::damage::triaxiality`]): the state J-C's D3 acts on,
-    /// `ε_f = D1 + D2 exp(D3 η)`. 0 for records written before the field existed.
+    /// `ε_f = D1 + D2 exp(D3 η)`. `None` in records from checkpoints written before the
+    /// field existed, so that means over a resumed run's failures leave them out.
     #[serde(default)]
-    pub triaxiality: f64,
+    pub triaxiality: Option<f64>,
     /// The failure strain of the failure step was the model's floor (J-C in strong tension,
     /// [`crate::material::JohnsonCookDamage::min_failure_strain`]), not its formula.
     #[serde(default)]
