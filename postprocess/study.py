@@ -338,8 +338,13 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
           if math.isclose(r.get(sp.D2), 0.27) and math.isclose(r.get(sp.D3), 1.2)}
     if bf:
         best = max(bf, key=lambda a: bf[a].num("erosion_rate_mg_per_g"))
+        lo = bf[best].num("erosion_rate_mg_per_g") - bf[best].num("erosion_rate_ci95_mg_per_g")
+        # Angles whose interval reaches the largest rate's: the maximum is not told apart from them.
+        tied = [a for a in sorted(bf) if a != best
+                and bf[a].num("erosion_rate_mg_per_g") + bf[a].num("erosion_rate_ci95_mg_per_g") >= lo]
+        tie = f" (its interval overlaps {', '.join(f'{a:g}°' for a in tied)})" if tied else ""
         parts.append("with μ = 0.5: " + ", ".join(f"{a:g}° {rate_str(bf[a])}" for a in sorted(bf))
-                     + (f" mg/g, maximum at {best:g}° over {len(bf)} angles" if len(bf) >= 2 else " mg/g"))
+                     + (f" mg/g, maximum at {best:g}° over {len(bf)} angles{tie}" if len(bf) >= 2 else " mg/g"))
     verdict = ("agree" if all(ok) else "disagree") if len(ok) == 2 else "not run yet"
     out.append(("4", "Raising D3 raises the failure strain, most at high angles; set B erodes most at 45°",
                 "; ".join(parts) or "—", f"{verdict} (rule, at μ = 0: failure strain non-decreasing in D3 and set B's maximum at 45°)"))
@@ -440,12 +445,11 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         "validated on the coarse case within the seeds' scatter (BENCHMARKS.md). A run that was under way",
         "when the setting changed says so in its `case.previous.toml`.",
         f"Runs: {len(runs)} listed, {done} completed ({steady} steady); the others are pending or running",
-        "and are never plotted. `scripts/reproduce-study` continues them. The checkpoint of a run still",
-        "running at the end of a session is committed without its geometry history",
-        "(`scripts/strip-geometry-history`, then `git add -f study/<study>/<case>/checkpoint.h5`), because",
-        "a new machine starts from the repository alone; it leaves git when the run completes. It is",
-        "committed once, at the end of the session (≈ 5 MB each): a submission that carried the study's",
-        "checkpoints again and again was refused for its size, and two sessions' work was lost with it.",
+        "and are never plotted. `scripts/reproduce-study` continues them. Checkpoints and field files",
+        "stay out of git: a submission that carried the study's checkpoints again and again was refused",
+        "for its size. A run still running at the end of a session is committed part-way (`case.toml`,",
+        "`summary.json`, `impacts.csv`) and continues from its checkpoint where that machine's files",
+        "survive, or from its first impact elsewhere: the same seed gives the same impacts.",
         "",
         "## The study's five results",
         "",
