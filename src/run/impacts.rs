@@ -1,6 +1,6 @@
 //! Impact sequence: seeded impact points, surface height, and the per-impact record.
 
-use super::ImpactProgress;
+use super::{mean, ImpactProgress};
 use crate::case::ResolvedCase;
 use crate::contact::impact::ImpactRecorder;
 use crate::contact::RigidSphere;
@@ -132,11 +132,6 @@ pub fn quiet_window(relaxation_damping: f64) -> f64 {
     } else {
         0.0
     }
-}
-
-fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    (n > 0).then(|| s / n as f64)
 }
 
 /// The finished impact's record (contracts.md `impacts` entry plus extras).

@@ -484,13 +484,11 @@ impl Simulation {
     }
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+/// The mean of `v` in iteration order (`None` when empty): the per-failure means of an impact
+/// record and of the summary.
+pub(crate) fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        None
-    } else {
-        Some(s / n as f64)
-    }
+    (n > 0).then(|| s / n as f64)
 }
 
 /// Summary of the run so far.
