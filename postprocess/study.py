@@ -377,6 +377,70 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
     return out
 
 
+# --- resolution -----------------------------------------------------------------------------------
+
+def resolution_difference(fine: tuple[float, float], default: tuple[float, float]) -> tuple[float, float, str]:
+    """The rate at the finer spacing less the rate at the default, Δ = r_f − r_d, with the 95 %
+    half-width of independent runs, c = √(c_f² + c_d²), and a verdict: the default resolution is
+    converged within the runs' scatter when |Δ| ≤ c, and differs otherwise."""
+    (rf, cf), (rd, cd) = fine, default
+    d, c = rf - rd, math.hypot(cf, cd)
+    return d, c, ("converged within the runs' scatter (the interval holds 0)" if abs(d) <= c
+                  else ("finer gives more" if d > 0 else "finer gives less") + " (the interval excludes 0)")
+
+
+def resolution_rows(runs: list[Run]) -> list[str]:
+    """One row per run of the ``resolution`` study against the run at the default spacing with the
+    same model, angle, μ, speed, D2 and D3 (from whichever study ran it)."""
+    spacing = default_spacing(runs)
+    keys = (sp.MODEL, sp.ANGLE, sp.FRICTION, sp.VELOCITY, sp.D2, sp.D3)
+
+    def same(a: Run, b: Run) -> bool:
+        for k in keys:
+            x, y = a.get(k), b.get(k)
+            if isinstance(x, str) or isinstance(y, str) or x is None or y is None:
+                if x != y:
+                    return False
+            elif not math.isclose(float(x), float(y)):
+                return False
+        return True
+
+    lines = ["| case | finer spacing (µm) | its rate (mg/g) | default spacing (µm) | its rate (mg/g) | "
+             "Δ = finer − default (mg/g) | verdict |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in runs:
+        if r.study != "resolution":
+            continue
+        if not r.params:  # not started: no case.toml to match a partner with yet
+            fine = sp.num(r.row.get("target.finest_spacing"))
+            lines.append(f"| `{r.case}` | {'' if not math.isfinite(fine) else f'{fine * 1e6:.3g}'} | {r.status} "
+                         "| | | | waiting for the run |")
+            continue
+        partner = [b for b in select(runs, spacing) if b.study != "resolution" and same(r, b)]
+        fine_s = r.get("target.finest_spacing")
+        cells = [f"`{r.case}`", "" if fine_s is None else f"{fine_s * 1e6:.3g}"]
+        cells.append(rate_str(r) + ("" if r.row.get("steady") == "true" else ", not steady") if r.completed
+                     else r.status)
+        if partner:
+            b = partner[0]
+            cells += [f"{spacing * 1e6:.3g}", f"{rate_str(b)} ({b.study})"
+                      + ("" if b.row.get("steady") == "true" else ", not steady")]
+        else:
+            cells += ["" if spacing is None else f"{spacing * 1e6:.3g}", "not run at the default spacing"]
+        if r.completed and partner:
+            b = partner[0]
+            d, c, verdict = resolution_difference(
+                (r.num("erosion_rate_mg_per_g"), r.num("erosion_rate_ci95_mg_per_g")),
+                (b.num("erosion_rate_mg_per_g"), b.num("erosion_rate_ci95_mg_per_g")))
+            if r.row.get("steady") != "true" or b.row.get("steady") != "true":
+                verdict = "not comparable: a run is not steady"
+            cells += [f"{d:+.3g} ± {c:.2g}", verdict]
+        else:
+            cells += ["", "waiting for the finer run" if not r.completed else "waiting for the run at the default spacing"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 # --- the page -----------------------------------------------------------------------------------
 
 FIGURE_TEXT = {
@@ -469,6 +533,12 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
         else:
             lines.append("No completed run yet.")
         lines.append("")
+    res = resolution_rows(runs)
+    if len(res) > 2:
+        lines += ["## Resolution", "",
+                  "The rate at a finer spacing against the same case at the default one (`cases/study/resolution.toml`;",
+                  "the fine region keeps its size in metres). Δ's interval combines the two runs' 95 % intervals",
+                  "as independent, √(c_f² + c_d²).", ""] + res + [""]
     lines += ["## Every run", ""] + run_rows(runs) + [""]
     page.write_text("\n".join(lines))
 
