@@ -36,9 +36,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import sweep_plots as sp  # noqa: E402
 
-#: ``damage-friction`` is not one of the study's figures: set B with μ = 0.5, the investigation of
-#: result 4 (the study does not state the μ of its Figure 7).
-STUDIES = ["models", "damage-sets", "damage-friction", "friction", "velocity", "resolution"]
+#: ``damage-friction`` and ``velocity-friction`` are not the study's figures: set B with μ = 0.5
+#: against angle and against speed, the investigations of results 4 and 5 (the study does not
+#: state the μ of its Figures 7 and 8).
+STUDIES = ["models", "damage-sets", "damage-friction", "friction", "velocity", "velocity-friction", "resolution"]
 
 #: The case parameters a figure may select on, with the key path in ``case.toml``.
 PARAMS = {
@@ -203,6 +204,8 @@ def make_figures(runs: list[Run], fig_dir: Path) -> dict[str, Path]:
          select(runs, spacing, model="johnson-cook", mu=0.5, speed=STUDY_SPEED), []),
         ("fig8-velocity", "plot_velocity", [sp.D2, sp.D3, sp.VELOCITY],
          select(runs, spacing, model="johnson-cook", mu=0.0, angle=45.0), []),
+        ("fig8b-velocity-friction", "plot_velocity", [sp.D2, sp.D3, sp.VELOCITY],
+         select(runs, spacing, model="johnson-cook", mu=0.5, angle=45.0), []),
     ]
     for stem, script, keys, rows, extra in plans:
         if "--logy" in extra and not all(r.num("erosion_rate_mg_per_g") > 0 for r in rows):
@@ -244,6 +247,29 @@ def friction_verdict(pairs: list[tuple[float, float, float, float]]) -> str:
         # The rates order as the study's, but the intervals overlap: more impacts decide it.
         return "undecided (the μ = 1 rate is the larger, the intervals overlap)"
     return "disagree"
+
+
+def velocity_fits(fit_csv: Path) -> list[tuple[str, float, float, str]]:
+    """(series, exponent n, its 95 % half-width, steady speeds fitted) per series of a
+    plot_velocity.py fit table, in its order; none when the table is missing."""
+    if not fit_csv.is_file():
+        return []
+    out, seen = [], set()
+    with open(fit_csv, newline="") as f:
+        for row in csv.DictReader(f):
+            if row["series"] not in seen:
+                seen.add(row["series"])
+                out.append((row["series"], sp.num(row["exponent"]), sp.num(row["exponent_ci"]), row["n_points"]))
+    return out
+
+
+def fit_str(series: str, n: float, ci: float, points: str) -> str:
+    # n_points counts the steady speeds (plot_velocity.py fits only those).
+    if not math.isfinite(n):
+        return f"{series}: {points} steady speed(s) so far, no exponent yet"
+    if not math.isfinite(ci):
+        return f"{series}: n = {n:.3g} from {points} steady speeds (no interval yet)"
+    return f"{series}: n = {n:.3g} ± {ci:.2g} ({points} steady speeds)"
 
 
 def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str]]:
@@ -350,30 +376,19 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
                 "; ".join(parts) or "—", f"{verdict} (rule, at μ = 0: failure strain non-decreasing in D3 and set B's maximum at 45°)"))
 
     # 5. Power law in speed, exponent near 2.35 for sets B and C.
-    fit_csv = fig_dir / "fig8-velocity.csv"
     parts, ok = [], []
-    if fit_csv.is_file():
-        seen = set()
-        with open(fit_csv, newline="") as f:
-            for row in csv.DictReader(f):
-                if row["series"] in seen:
-                    continue
-                seen.add(row["series"])
-                n, ci = sp.num(row["exponent"]), sp.num(row["exponent_ci"])
-                # n_points counts the steady speeds (plot_velocity.py fits only those).
-                if not math.isfinite(n):
-                    parts.append(f"{row['series']}: {row['n_points']} steady speed(s) so far, no exponent yet")
-                    continue
-                if not math.isfinite(ci):
-                    parts.append(f"{row['series']}: n = {n:.3g} from {row['n_points']} steady speeds (no interval yet)")
-                    continue
-                parts.append(f"{row['series']}: n = {n:.3g} ± {ci:.2g} ({row['n_points']} steady speeds)")
-                if "set B" in row["series"] or "set C" in row["series"]:
-                    if math.isfinite(ci):
-                        ok.append(abs(n - 2.35) <= ci)
+    for series, n, ci, points in velocity_fits(fig_dir / "fig8-velocity.csv"):
+        parts.append(fit_str(series, n, ci, points))
+        if ("set B" in series or "set C" in series) and math.isfinite(n) and math.isfinite(ci):
+            ok.append(abs(n - 2.35) <= ci)
+    # The study does not state Figure 8's μ either: the fits at μ = 0.5 (velocity-friction and
+    # the 45° runs of damage-friction and friction) are reported beside the verdict, not in it.
+    friction_fits = [fit_str(*f) for f in velocity_fits(fig_dir / "fig8b-velocity-friction.csv")]
+    if friction_fits:
+        parts.append("with μ = 0.5: " + "; ".join(friction_fits))
     verdict = ("agree" if all(ok) else "disagree") if len(ok) == 2 else "not run yet (needs ≥ 3 speeds for sets B and C)"
     out.append(("5", "Erosion follows a power law in speed; sets B and C give an exponent close to 2.35",
-                "; ".join(parts) or "—", f"{verdict} (rule: 2.35 inside the exponent's 95 % interval for B and C)"))
+                "; ".join(parts) or "—", f"{verdict} (rule, at μ = 0: 2.35 inside the exponent's 95 % interval for B and C)"))
     return out
 
 
@@ -451,6 +466,8 @@ FIGURE_TEXT = {
     "fig7b-damage-sets-friction": ("Figure 7 with friction (not the study's): J-C damage sets at μ = 0.5",
                                    ["fig7b-damage-sets-friction.png"]),
     "fig8-velocity": ("Figure 8: erosion against speed at 45° with power-law fits (μ = 0)", ["fig8-velocity.png"]),
+    "fig8b-velocity-friction": ("Figure 8 with friction (not the study's): erosion against speed at 45°, μ = 0.5",
+                                ["fig8b-velocity-friction.png"]),
 }
 
 

@@ -119,7 +119,7 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
         .collect();
     let mut all = Vec::new();
     let mut first_cases = Vec::new();
-    for name in ["models", "damage-sets", "damage-friction", "friction", "velocity", "resolution"] {
+    for name in ["models", "damage-sets", "damage-friction", "friction", "velocity", "velocity-friction", "resolution"] {
         let sweep = match fvpm::case::sweep::load_sweep(&dir.join(format!("{name}.toml"))) {
             Ok(s) => s,
             Err(e) => panic!("{e}"),
@@ -138,7 +138,7 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
             all.push((format!("{name}/{}", c.name), c.case));
         }
     }
-    assert_eq!(all.len(), 15 + 15 + 5 + 20 + 12 + 2);
+    assert_eq!(all.len(), 15 + 15 + 5 + 20 + 12 + 4 + 2);
     for (i, (a, ca)) in all.iter().enumerate() {
         for (b, cb) in &all[i + 1..] {
             assert!(ca != cb, "{a} and {b} are the same run");
