@@ -169,7 +169,7 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
         assert!(has("johnson-cook", a, 0.0, 55.0, Some(1.2)), "set B at {a}°");
     }
     assert!(has("johnson-cook", 30.0, 0.0, 55.0, None) && has("johnson-cook", 30.0, 1.0, 55.0, None));
-    for v in [30.0, 55.0, 85.0] {
+    for v in [55.0, 70.0, 85.0] {
         assert!(has("johnson-cook", 45.0, 0.0, v, Some(1.2)), "set B at {v} m/s");
     }
     assert_eq!(first_cases.len(), 12);
