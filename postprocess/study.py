@@ -353,8 +353,24 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
                      + ", ".join(f"D3 = {k[1]:g}: {s:.3g}" for k, s in zip(order, strains))
                      + "".join(f" ({a:g}° left out: no removal in a set)" for a in both if a not in common))
         ok.append(all(b >= a for a, b in zip(strains, strains[1:])))
+    # "Most at high angles": each raised set's failure strain over the original set's, per angle
+    # at which both removed particles; the ratio at the highest such angle must exceed the lowest's.
+    orig = sets.get(ORIGINAL, {})
+    ratio_parts, rising = [], []
+    for key in sorted(k for k in sets if k != ORIGINAL):
+        rat = {a: r.num("mean_failure_plastic_strain") / orig[a].num("mean_failure_plastic_strain")
+               for a, r in sorted(sets[key].items())
+               if a in orig and math.isfinite(r.num("mean_failure_plastic_strain"))
+               and orig[a].num("mean_failure_plastic_strain") > 0}
+        if len(rat) >= 2:
+            ratio_parts.append(f"D3 = {key[1]:g}: " + ", ".join(f"{a:g}° {x:.3g}" for a, x in rat.items()))
+            rising.append(rat[max(rat)] > rat[min(rat)])
+    if ratio_parts:
+        parts.append("failure strain over the original set's: " + "; ".join(ratio_parts))
+        ok.append(all(rising))
     b = sets.get((0.27, 1.2), {})
-    if len(b) >= 3:
+    has_b = len(b) >= 3
+    if has_b:
         best = max(b, key=lambda a: b[a].num("erosion_rate_mg_per_g"))
         parts.append(f"set B maximum at {best:g}° ({rate_str(b[best])} mg/g) over {len(b)} angles")
         ok.append(math.isclose(best, 45.0))
@@ -371,9 +387,11 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
         tie = f" (its interval overlaps {', '.join(f'{a:g}°' for a in tied)})" if tied else ""
         parts.append("with μ = 0.5: " + ", ".join(f"{a:g}° {rate_str(bf[a])}" for a in sorted(bf))
                      + (f" mg/g, maximum at {best:g}° over {len(bf)} angles{tie}" if len(bf) >= 2 else " mg/g"))
-    verdict = ("agree" if all(ok) else "disagree") if len(ok) == 2 else "not run yet"
+    verdict = ("agree" if all(ok) else "disagree") if common and has_b else "not run yet"
     out.append(("4", "Raising D3 raises the failure strain, most at high angles; set B erodes most at 45°",
-                "; ".join(parts) or "—", f"{verdict} (rule, at μ = 0: failure strain non-decreasing in D3 and set B's maximum at 45°)"))
+                "; ".join(parts) or "—",
+                f"{verdict} (rule, at μ = 0: failure strain non-decreasing in D3, its ratio to the original set's "
+                "larger at the highest angle than at the lowest, and set B's maximum at 45°)"))
 
     # 5. Power law in speed, exponent near 2.35 for sets B and C.
     parts, ok = [], []
