@@ -52,6 +52,8 @@ PARAMS = {
 
 ORIGINAL = (0.27, 0.48)
 STUDY_SPEED = 55.0
+#: The μ of the damage-friction study (set B against angle with friction; Figure 7's μ is not stated).
+FRICTION_SETS = (0.5, 1.0)
 
 
 def fmt_value(v) -> str:
@@ -202,6 +204,8 @@ def make_figures(runs: list[Run], fig_dir: Path) -> dict[str, Path]:
          select(runs, spacing, model="johnson-cook", **frictionless), []),
         ("fig7b-damage-sets-friction", "plot_damage_sets", [sp.D2, sp.D3, sp.ANGLE],
          select(runs, spacing, model="johnson-cook", mu=0.5, speed=STUDY_SPEED), []),
+        ("fig7c-damage-sets-friction-1", "plot_damage_sets", [sp.D2, sp.D3, sp.ANGLE],
+         select(runs, spacing, model="johnson-cook", mu=1.0, speed=STUDY_SPEED), []),
         ("fig8-velocity", "plot_velocity", [sp.D2, sp.D3, sp.VELOCITY],
          select(runs, spacing, model="johnson-cook", mu=0.0, angle=45.0), []),
         ("fig8b-velocity-friction", "plot_velocity", [sp.D2, sp.D3, sp.VELOCITY],
@@ -374,18 +378,20 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
         best = max(b, key=lambda a: b[a].num("erosion_rate_mg_per_g"))
         parts.append(f"set B maximum at {best:g}° ({rate_str(b[best])} mg/g) over {len(b)} angles")
         ok.append(math.isclose(best, 45.0))
-    # The study does not state Figure 7's μ: set B with μ = 0.5 (damage-friction), reported beside
-    # the frictionless verdict, not in it.
-    bf = {float(r.get(sp.ANGLE)): r for r in select(runs, spacing, model="johnson-cook", mu=0.5, speed=STUDY_SPEED)
-          if math.isclose(r.get(sp.D2), 0.27) and math.isclose(r.get(sp.D3), 1.2)}
-    if bf:
+    # The study does not state Figure 7's μ: set B with μ = 0.5 and 1.0 (damage-friction), reported
+    # beside the frictionless verdict, not in it.
+    for mu in FRICTION_SETS:
+        bf = {float(r.get(sp.ANGLE)): r for r in select(runs, spacing, model="johnson-cook", mu=mu, speed=STUDY_SPEED)
+              if math.isclose(r.get(sp.D2), 0.27) and math.isclose(r.get(sp.D3), 1.2)}
+        if not bf:
+            continue
         best = max(bf, key=lambda a: bf[a].num("erosion_rate_mg_per_g"))
         lo = bf[best].num("erosion_rate_mg_per_g") - bf[best].num("erosion_rate_ci95_mg_per_g")
         # Angles whose interval reaches the largest rate's: the maximum is not told apart from them.
         tied = [a for a in sorted(bf) if a != best
                 and bf[a].num("erosion_rate_mg_per_g") + bf[a].num("erosion_rate_ci95_mg_per_g") >= lo]
         tie = f" (its interval overlaps {', '.join(f'{a:g}°' for a in tied)})" if tied else ""
-        parts.append("with μ = 0.5: " + ", ".join(f"{a:g}° {rate_str(bf[a])}" for a in sorted(bf))
+        parts.append(f"with μ = {mu:g}: " + ", ".join(f"{a:g}° {rate_str(bf[a])}" for a in sorted(bf))
                      + (f" mg/g, maximum at {best:g}° over {len(bf)} angles{tie}" if len(bf) >= 2 else " mg/g"))
     verdict = ("agree" if all(ok) else "disagree") if common and has_b else "not run yet"
     out.append(("4", "Raising D3 raises the failure strain, most at high angles; set B erodes most at 45°",
@@ -483,6 +489,8 @@ FIGURE_TEXT = {
     "fig7-damage-sets": ("Figure 7: J-C damage sets (μ = 0)", ["fig7-damage-sets.png"]),
     "fig7b-damage-sets-friction": ("Figure 7 with friction (not the study's): J-C damage sets at μ = 0.5",
                                    ["fig7b-damage-sets-friction.png"]),
+    "fig7c-damage-sets-friction-1": ("Figure 7 with friction (not the study's): J-C damage sets at μ = 1.0",
+                                     ["fig7c-damage-sets-friction-1.png"]),
     "fig8-velocity": ("Figure 8: erosion against speed at 45° with power-law fits (μ = 0)", ["fig8-velocity.png"]),
     "fig8b-velocity-friction": ("Figure 8 with friction (not the study's): erosion against speed at 45°, μ = 0.5",
                                 ["fig8b-velocity-friction.png"]),
