@@ -338,8 +338,25 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
                 parts.append(f"{sp.MODEL_SHORT[m]} {ang:g}°: μ = 0 {rate_str(a)}, μ = 1 {rate_str(b)} mg/g{factor}")
                 pairs.append((r_a, a.num("erosion_rate_ci95_mg_per_g"), r_b, b.num("erosion_rate_ci95_mg_per_g")))
     verdict = friction_verdict(pairs)
-    out.append(("3", "Without friction low-angle erosion is far too small; μ up to 1.0 raises it greatly",
-                "; ".join(parts) or "—", f"{verdict} (rule: the μ = 1 interval lies above the μ = 0 interval)"))
+    # "J-C responds to μ more consistently than C-S": each model's rate against μ = 0, 0.5, 1.0 at
+    # every angle where both models ran all three (reported, not judged: the study gives no rule).
+    mus = (0.0, 0.5, 1.0)
+    for ang in sorted({float(r.get(sp.ANGLE)) for r in fr}):
+        curves = {}
+        for m in ("johnson-cook", "cowper-symonds"):
+            got = [next((r for r in fr if r.get(sp.MODEL) == m and math.isclose(r.get(sp.ANGLE), ang)
+                         and math.isclose(r.get(sp.FRICTION), mu)), None) for mu in mus]
+            if all(got):
+                curves[m] = [r.num("erosion_rate_mg_per_g") for r in got]
+        if len(curves) == 2:
+            parts.append(f"{ang:g}° against μ = 0, 0.5, 1: " + ", ".join(
+                f"{sp.MODEL_SHORT[m]} " + " → ".join(f"{x:.3g}" for x in c)
+                + (" (rising)" if all(b > a for a, b in zip(c, c[1:])) else " (not monotonic)")
+                for m, c in curves.items()) + " mg/g")
+    out.append(("3", "Without friction low-angle erosion is far too small; μ up to 1.0 raises it greatly; J-C "
+                "responds to μ more consistently than C-S", "; ".join(parts) or "—",
+                f"{verdict} (rule: the μ = 1 interval lies above the μ = 0 interval; the response to μ is reported, "
+                "not judged)"))
 
     # 4. Triaxiality sensitivity: failure strain rises with D3; set B has its maximum at 45°.
     jc = select(runs, spacing, model="johnson-cook", mu=0.0, speed=STUDY_SPEED)
