@@ -7,6 +7,7 @@
     mesh["damage"]              # point arrays: velocity, pressure, von_mises_stress, damage, ...
     s = read_summary("fvpm-out/quickstart")      # dict from summary.json
     imp = read_impacts("fvpm-out/quickstart")    # dict column -> numpy array from impacts.csv
+    fl = read_failures("fvpm-out/quickstart")    # the same from failures.csv (one removed particle a row)
 
 ``fields.vtkhdf`` is VTKHDF PolyData with a transient ``Steps`` group; steps are selected with
 the VTK reader's ``SetStep`` (``pyvista.read`` alone returns the first step only).
@@ -84,18 +85,32 @@ def read_summary(run_dir: str | os.PathLike) -> dict:
         return json.load(fh)
 
 
-def read_impacts(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
-    """``impacts.csv`` of a run folder (or the file itself): column name -> float array
-    (empty fields, i.e. no failure in that impact, become NaN)."""
+def _read_table(run_dir: str | os.PathLike, name: str) -> dict[str, np.ndarray]:
+    """A CSV of a run folder (or the file itself) as column name -> float array: empty fields
+    become NaN, ``true``/``false`` 1 and 0."""
     p = Path(run_dir)
     if p.is_dir():
-        p = p / "impacts.csv"
+        p = p / name
     with open(p, newline="", encoding="utf-8") as fh:
         rows = list(csv.reader(fh))
     if not rows:
         raise ValueError(f"{p}: empty file, no header")
     header, body = rows[0], rows[1:]
+    word = {"": np.nan, "true": 1.0, "false": 0.0}
     cols: dict[str, np.ndarray] = {}
     for j, name in enumerate(header):
-        cols[name] = np.array([float(r[j]) if r[j] != "" else np.nan for r in body], dtype=float)
+        cols[name] = np.array([word[r[j]] if r[j] in word else float(r[j]) for r in body], dtype=float)
     return cols
+
+
+def read_impacts(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
+    """``impacts.csv`` of a run folder (or the file itself): column name -> float array
+    (empty fields, i.e. no failure in that impact, become NaN)."""
+    return _read_table(run_dir, "impacts.csv")
+
+
+def read_failures(run_dir: str | os.PathLike) -> dict[str, np.ndarray]:
+    """``failures.csv`` of a run folder (or the file itself): column name -> float array, one
+    entry per removed particle (``fragment`` and ``at_strain_floor`` as 1/0; the position and
+    stress of records older than those columns NaN)."""
+    return _read_table(run_dir, "failures.csv")

@@ -55,7 +55,7 @@
 //! | [`solver`] | one time step in named stages, a file each: `state` (the world), `params`, `workspace`, `time_step`, `integrator` (kicks, drift, body forces), `geometry_refresh`, `dirty_watch` (which spheres the amortised dirty test visits), `kinematics`, `constitutive`, `fluxes`, `stress_gradients` (the curvature correction's ∇q, in AVX2 vectors), `contact_forces`, `removal`, `ale`, `multirate` (level l at 2ˡ Δt, `numerics.multirate`), `pair_lanes` (pass A in AVX2 lanes) |
 //! | [`run`] | the impact loop (`Simulation::run_with`, which writes nothing itself) and its observers (`observer`: the run folder's frames, checkpoints and summaries; `progress`: the progress bar on a terminal, log lines otherwise), impact sequence, steady-state detection, crater geometry, sweeps, calibration (Nelder–Mead) |
 //! | [`case`] | case, sweep and calibration files (serde, validation) |
-//! | [`io`] | atomic writes, `summary.json`/`impacts.csv`, VTKHDF fields and their XDMF sidecar, checkpoints |
+//! | [`io`] | atomic writes, `summary.json`/`impacts.csv`/`failures.csv`, VTKHDF fields and their XDMF sidecar, checkpoints |
 //! | [`diagnostics`] | geometry-quality report |
 //! | [`correlations`] | analytical erosion models (Finnie, Bitter, semi-empirical, Dong et al.) |
 //! | [`cli`] | the `fvpm` command line |

@@ -66,7 +66,9 @@ fn quickstart_erodes_says_so_and_writes_every_contract_file_and_field() {
         assert!(stdout.contains(line), "result block lacks {line:?}:\n{stdout}");
     }
     assert!(stdout.contains(&a.display().to_string()), "result block must name the output folder:\n{stdout}");
-    for f in ["case.toml", "summary.json", "impacts.csv", "fields.vtkhdf", "fields.xdmf", "checkpoint.h5"] {
+    for f in
+        ["case.toml", "summary.json", "impacts.csv", "failures.csv", "fields.vtkhdf", "fields.xdmf", "checkpoint.h5"]
+    {
         assert!(a.join(f).is_file(), "missing {f}");
     }
     let text = std::fs::read_to_string(a.join("summary.json")).expect("summary");

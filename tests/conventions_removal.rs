@@ -244,7 +244,7 @@ fn an_exact_geometry_re_evaluation_keeps_the_pressures_of_a_prestressed_target_a
 }
 
 #[test]
-fn failures_at_the_johnson_cook_strain_floor_are_flagged() {
+fn failures_at_the_johnson_cook_strain_floor_are_flagged_and_keep_their_place_and_cauchy_stress() {
     // Set C (D2 0.20, D3 1.5): ε_f ≤ 0 below η = −0.53; the floor is the material value.
     let mat = ti64(ModelName::JohnsonCook, "[johnson-cook.damage]\nd2 = 0.20\nd3 = 1.5\nmin_failure_strain = 0.02\n");
     let dx = 5.0e-6;
@@ -262,9 +262,26 @@ fn failures_at_the_johnson_cook_strain_floor_are_flagged() {
         w.particles.plastic[i].damage = 1.0;
     }
     let id_tension = w.particles.id[tension];
+    let at = |i: usize| (w.particles.id[i], w.particles.position[i]);
+    let placed = [at(tension), at(neutral)];
     removal::remove_failed(&mut s, &mut w).expect("removal");
     assert_eq!(w.failures.len(), 2);
     for f in &w.failures {
+        // failures.csv's columns: where the particle was, its spacing, and σ = s − pI, whose
+        // −tr σ / (3 σ_vm) is the recorded η.
+        let x = placed.iter().find(|(id, _)| *id == f.id).map(|(_, x)| [x.x, x.y, x.z]);
+        assert_eq!(f.position, x, "particle {}", f.id);
+        assert_eq!(f.spacing, Some(dx));
+        let p = if f.id == id_tension { -6.0e8 } else { 0.0 };
+        let sigma = f.stress.expect("stress recorded");
+        let want = s_dev.0;
+        for c in 0..6 {
+            let expect = want[c] - if c < 3 { p } else { 0.0 };
+            assert!((sigma[c] - expect).abs() <= 1e-6 * 1e9, "σ[{c}] = {:e}, expected {expect:e}", sigma[c]);
+        }
+        let st = SymTensor3(sigma);
+        let eta_from_sigma = -st.trace() / 3.0 / st.dev().von_mises();
+        assert!((eta_from_sigma - f.triaxiality.unwrap_or(f64::NAN)).abs() < 1e-12, "η from σ {eta_from_sigma}");
         assert_eq!(f.at_strain_floor, f.id == id_tension, "particle {}: at floor {}", f.id, f.at_strain_floor);
         assert!((f.stress_at_failure - 1.0e9).abs() < 1e-3, "stress at failure {:e}", f.stress_at_failure);
         // The failure step's η = p/σ_vm is recorded: −0.6 for the particle in tension, 0 else.

@@ -56,6 +56,27 @@ fn twenty_coarse_impacts_erode_with_exact_mass_book_and_consistent_outputs() {
         "eroded {:e} kg for {removed} particles of {m_fine:e} kg",
         s.eroded_mass_kg
     );
+    // failures.csv: one row per removed particle, booked to the impact that counted it, with
+    // the removed masses summing to the eroded mass and σ reproducing the recorded η.
+    let text = std::fs::read_to_string(dir.join("failures.csv")).expect("failures.csv");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(fvpm::io::failures::FAILURES_COLUMNS.join(",").as_str()));
+    let table: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(table.len(), removed);
+    for r in &rows {
+        let booked = table.iter().filter(|f| f[0] == r.index.to_string()).count();
+        assert_eq!(booked, r.failed_particles, "impact {}", r.index);
+    }
+    let num = |f: &[&str], c: usize| f[c].parse::<f64>().unwrap_or_else(|e| panic!("column {c} {:?}: {e}", f[c]));
+    let booked_mass: f64 = table.iter().map(|f| num(f, 7)).sum();
+    assert!((booked_mass - s.eroded_mass_kg).abs() <= 1e-9 * s.eroded_mass_kg, "Σ failures.csv mass {booked_mass:e}");
+    for f in table.iter().filter(|f| f[2] == "false") {
+        let sigma = fvpm::math::SymTensor3([num(f, 14), num(f, 15), num(f, 16), num(f, 17), num(f, 18), num(f, 19)]);
+        let eta = -sigma.trace() / 3.0 / sigma.dev().von_mises();
+        assert!((eta - num(f, 12)).abs() < 1e-9, "particle {}: η from σ {eta}, recorded {}", f[1], f[12]);
+        // A removed particle was in the target: below its top surface, z = 0, give or take a lip.
+        assert!(num(f, 5) < num(f, 6), "particle {} at z = {} m", f[1], f[5]);
+    }
     assert!(
         s.lost_domain_mass_kg < s.eroded_mass_kg,
         "lost-domain {:e} vs eroded {:e}",

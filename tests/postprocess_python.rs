@@ -527,3 +527,36 @@ fn the_resolution_difference_combines_both_intervals_and_tests_zero() {
         std::process::Command::new(py).current_dir(env!("CARGO_MANIFEST_DIR")).args(["-c", code]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// postprocess/failure_stress.py on a hand-written failures.csv: η = p/σ_vm of the recorded
+/// stress and of its plane-stress part (σ_zz = σ_xz = σ_yz = 0). Equibiaxial plane stress
+/// gives −2/3 for both; adding σ_zz = T/2 gives −5/3, whose plane-stress part is again −2/3.
+#[test]
+fn failure_stress_separates_the_traction_on_the_surface_plane_from_the_plane_stress_triaxiality() {
+    let Some(py) = python() else { return };
+    let dir = scratch("failure-stress");
+    std::fs::create_dir_all(&dir).unwrap();
+    let header = fvpm::io::failures::FAILURES_COLUMNS.join(",");
+    let t = 1.0e9;
+    let row = |id: u32, szz: f64, frag: bool| {
+        format!("0,{id},{frag},0,0,-2.65e-6,5.3e-6,1e-13,1e9,2e9,1e9,0.01,0,false,{t:e},{t:e},{szz:e},0,0,0")
+    };
+    let text = format!("{header}\n{}\n{}\n{}\n", row(1, 0.0, false), row(2, 0.5 * t, false), row(3, t, true));
+    std::fs::write(dir.join("failures.csv"), text).unwrap();
+    let code = format!(
+        "import sys, math; sys.path.insert(0, 'postprocess'); import failure_stress as f\n\
+         from pathlib import Path\n\
+         a = f.analyse(Path({:?}))\n\
+         assert len(a['impact']) == 2, a  # the fragment is left out\n\
+         assert all(abs(x - 0.5) < 1e-12 for x in a['depth_in_spacings'])\n\
+         assert abs(a['triaxiality'][0] + 2/3) < 1e-12 and abs(a['plane_stress_triaxiality'][0] + 2/3) < 1e-12\n\
+         assert abs(a['triaxiality'][1] + 5/3) < 1e-12 and abs(a['plane_stress_triaxiality'][1] + 2/3) < 1e-12\n\
+         assert abs(a['sigma_zz_over_vm'][1] - 1.0) < 1e-12, a['sigma_zz_over_vm']\n\
+         assert f.main([{:?}]) == 0\n",
+        dir.display().to_string(),
+        dir.display().to_string()
+    );
+    let out =
+        std::process::Command::new(py).current_dir(env!("CARGO_MANIFEST_DIR")).args(["-c", &code]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

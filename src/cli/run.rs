@@ -87,7 +87,7 @@ pub fn result_block(s: &Summary, dir: &Path, budget: usize) -> String {
          eroded mass   {:.4e} kg = {removed} removed particles ({:.3} mg/g of the initial target {:.4e} kg)\n  \
          crater        depth {:.2} µm, lip {:.2} µm, net volume {:.3e} m³ below the original surface\n  \
          wall time     {:.1} s, {} steps, {:.3e} particle-steps/s on {} thread{}\n  \
-         output        {d}/ (summary.json, impacts.csv, fields.vtkhdf + fields.xdmf, checkpoint.h5)\n  \
+         output        {d}/ (summary.json, impacts.csv, failures.csv, fields.vtkhdf + fields.xdmf, checkpoint.h5)\n  \
          next          .venv/bin/python postprocess/report.py {d}   (figures into {d}/report/)\n                \
          open {d}/fields.vtkhdf in ParaView ≥ 5.12, {d}/fields.xdmf in 5.9–5.11\n",
         s.n_impacts,

@@ -1,11 +1,12 @@
 //! Files of a run (contracts.md, "Files of a run"): `summary.json` and `impacts.csv`
-//! ([`summary`]), `fields.vtkhdf` ([`vtkhdf`]), `checkpoint.h5` ([`checkpoint`]), all written
-//! through [`atomic`] where a file is replaced as a whole.
+//! ([`summary`]), `failures.csv` ([`failures`]), `fields.vtkhdf` ([`vtkhdf`]), `checkpoint.h5`
+//! ([`checkpoint`]), all written through [`atomic`] where a file is replaced as a whole.
 //!
 //! Every error of this module names the file it concerns and displays as `path: reason`.
 
 pub mod atomic;
 pub mod checkpoint;
+pub mod failures;
 pub mod summary;
 pub mod vtkhdf;
 pub mod xdmf;

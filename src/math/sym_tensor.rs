@@ -19,6 +19,16 @@ impl SymTensor3 {
         SymTensor3([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
     }
 
+    /// The Cauchy stress `σ = s − pI` of this deviator `s` under the pressure `p` (positive in
+    /// compression).
+    pub fn with_pressure(&self, p: f64) -> Self {
+        let mut out = *self;
+        for c in &mut out.0[..3] {
+            *c -= p;
+        }
+        out
+    }
+
     /// Symmetric part `½(A + Aᵀ)` of a general matrix.
     pub fn sym_of(a: &Mat3) -> Self {
         SymTensor3([

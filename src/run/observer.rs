@@ -11,6 +11,7 @@
 use super::{Simulation, StopReason};
 use crate::error::FvpmError;
 use crate::io::checkpoint;
+use crate::io::failures;
 use crate::io::summary::{self, RunStatus};
 use crate::io::vtkhdf::VtkHdfWriter;
 use crate::solver::StepInfo;
@@ -114,6 +115,7 @@ impl RunFiles {
         let s = super::build_summary(sim, status, reason);
         summary::write_summary(&sim.out.dir, &s)?;
         summary::write_impacts_csv(&sim.out.dir, &s.impacts)?;
+        failures::write_failures_csv(&sim.out.dir, &sim.state.world.failures, &s.impacts)?;
         Ok(())
     }
 }

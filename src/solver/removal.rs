@@ -135,6 +135,9 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
                 triaxiality: Some(eta),
                 at_strain_floor: !fragment && solver.material.damage.at_floor(eta, st.eqps_rate),
                 fragment,
+                position: Some([p.position[i].x, p.position[i].y, p.position[i].z]),
+                spacing: Some(p.spacing[i]),
+                stress: Some(p.stress_dev[i].with_pressure(p.pressure[i]).0),
             });
         }
     }

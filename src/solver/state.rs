@@ -58,6 +58,17 @@ pub struct FailureRecord {
     pub at_strain_floor: bool,
     /// `true` when removed as part of a detached fragment rather than by damage.
     pub fragment: bool,
+    /// Centre of the particle when it was removed (m; the target's top surface was `z = 0`).
+    /// `None` in records from checkpoints written before the field existed, as the next two.
+    #[serde(default)]
+    pub position: Option<[f64; 3]>,
+    /// Particle spacing Δx (m): which refinement level the particle belonged to.
+    #[serde(default)]
+    pub spacing: Option<f64>,
+    /// Cauchy stress `σ = s − pI` in the removal step, `[xx, yy, zz, xy, yz, xz]` (Pa): the
+    /// state behind [`Self::triaxiality`], whose `η = −tr σ / (3 σ_vm)` it reproduces.
+    #[serde(default)]
+    pub stress: Option<[f64; 6]>,
 }
 
 /// Everything that evolves: the target, the erodent and the books.
