@@ -119,7 +119,8 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
         .collect();
     let mut all = Vec::new();
     let mut first_cases = Vec::new();
-    for name in ["models", "damage-sets", "damage-friction", "friction", "velocity", "velocity-friction", "resolution"] {
+    for name in ["models", "damage-sets", "damage-friction", "friction", "velocity", "velocity-friction", "resolution"]
+    {
         let sweep = match fvpm::case::sweep::load_sweep(&dir.join(format!("{name}.toml"))) {
             Ok(s) => s,
             Err(e) => panic!("{e}"),
