@@ -435,14 +435,14 @@ def result_rows(runs: list[Run], fig_dir: Path) -> list[tuple[str, str, str, str
 
 # --- resolution -----------------------------------------------------------------------------------
 
-def resolution_difference(fine: tuple[float, float], default: tuple[float, float]) -> tuple[float, float, str]:
-    """The rate at the finer spacing less the rate at the default, Δ = r_f − r_d, with the 95 %
-    half-width of independent runs, c = √(c_f² + c_d²), and a verdict: the default resolution is
-    converged within the runs' scatter when |Δ| ≤ c, and differs otherwise."""
-    (rf, cf), (rd, cd) = fine, default
+def resolution_difference(other: tuple[float, float], default: tuple[float, float]) -> tuple[float, float, str]:
+    """The rate at another spacing less the rate at the default, Δ = r_s − r_d, with the 95 %
+    half-width of independent runs, c = √(c_s² + c_d²), and a verdict: the rate does not depend on
+    the spacing within the runs' scatter when |Δ| ≤ c, and does otherwise."""
+    (rf, cf), (rd, cd) = other, default
     d, c = rf - rd, math.hypot(cf, cd)
-    return d, c, ("converged within the runs' scatter (the interval holds 0)" if abs(d) <= c
-                  else ("finer gives more" if d > 0 else "finer gives less") + " (the interval excludes 0)")
+    return d, c, ("the same within the runs' scatter (the interval holds 0)" if abs(d) <= c
+                  else ("more" if d > 0 else "less") + " than at the default (the interval excludes 0)")
 
 
 def resolution_rows(runs: list[Run]) -> list[str]:
@@ -461,8 +461,8 @@ def resolution_rows(runs: list[Run]) -> list[str]:
                 return False
         return True
 
-    lines = ["| case | finer spacing (µm) | its rate (mg/g) | default spacing (µm) | its rate (mg/g) | "
-             "Δ = finer − default (mg/g) | verdict |",
+    lines = ["| case | spacing (µm) | its rate (mg/g) | default spacing (µm) | its rate (mg/g) | "
+             "Δ = this − default (mg/g) | verdict |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
         if r.study != "resolution":
@@ -492,7 +492,7 @@ def resolution_rows(runs: list[Run]) -> list[str]:
                 verdict = "not comparable: a run is not steady"
             cells += [f"{d:+.3g} ± {c:.2g}", verdict]
         else:
-            cells += ["", "waiting for the finer run" if not r.completed else "waiting for the run at the default spacing"]
+            cells += ["", "waiting for the run" if not r.completed else "waiting for the run at the default spacing"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -596,9 +596,9 @@ def write_page(runs: list[Run], figs: dict[str, Path], fig_dir: Path, page: Path
     res = resolution_rows(runs)
     if len(res) > 2:
         lines += ["## Resolution", "",
-                  "The rate at a finer spacing against the same case at the default one (`cases/study/resolution.toml`;",
+                  "The rate at other spacings against the same case at the default one (`cases/study/resolution.toml`;",
                   "the fine region keeps its size in metres). Δ's interval combines the two runs' 95 % intervals",
-                  "as independent, √(c_f² + c_d²).", ""] + res + [""]
+                  "as independent, √(c_s² + c_d²).", ""] + res + [""]
     lines += ["## Every run", ""] + run_rows(runs) + [""]
     page.write_text("\n".join(lines))
 

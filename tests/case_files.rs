@@ -139,7 +139,7 @@ fn the_study_files_run_no_case_twice_and_begin_with_the_first_complete_set() {
             all.push((format!("{name}/{}", c.name), c.case));
         }
     }
-    assert_eq!(all.len(), 15 + 15 + 10 + 20 + 12 + 4 + 2);
+    assert_eq!(all.len(), 15 + 15 + 10 + 20 + 12 + 4 + 4);
     for (i, (a, ca)) in all.iter().enumerate() {
         for (b, cb) in &all[i + 1..] {
             assert!(ca != cb, "{a} and {b} are the same run");

@@ -511,18 +511,18 @@ fn the_friction_verdict_separates_agreement_overlap_and_disagreement() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
-/// The resolution check's difference (postprocess/study.py): Δ = r_f − r_d with the half-width
-/// √(c_f² + c_d²) of two independent runs; converged when the interval holds 0.
+/// The resolution check's difference (postprocess/study.py): Δ = r_s − r_d with the half-width
+/// √(c_s² + c_d²) of two independent runs; the same rate when the interval holds 0.
 #[test]
 fn the_resolution_difference_combines_both_intervals_and_tests_zero() {
     let Some(py) = python() else { return };
     let code = "import sys, math; sys.path.insert(0, 'postprocess'); import study as s\n\
                 d, c, v = s.resolution_difference((0.5, 0.3), (0.1, 0.4))\n\
-                assert math.isclose(d, 0.4) and math.isclose(c, 0.5) and v.startswith('converged'), (d, c, v)\n\
+                assert math.isclose(d, 0.4) and math.isclose(c, 0.5) and v.startswith('the same'), (d, c, v)\n\
                 d, c, v = s.resolution_difference((1.0, 0.3), (0.1, 0.4))\n\
-                assert math.isclose(d, 0.9) and v.startswith('finer gives more'), v\n\
+                assert math.isclose(d, 0.9) and v.startswith('more'), v\n\
                 d, c, v = s.resolution_difference((0.1, 0.03), (1.0, 0.04))\n\
-                assert math.isclose(d, -0.9) and math.isclose(c, 0.05) and v.startswith('finer gives less'), v\n";
+                assert math.isclose(d, -0.9) and math.isclose(c, 0.05) and v.startswith('less'), v\n";
     let out =
         std::process::Command::new(py).current_dir(env!("CARGO_MANIFEST_DIR")).args(["-c", code]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
