@@ -15,6 +15,11 @@ failure strain ``ε_f = D1 + D2 exp(D3 η)`` of both (without the rate factor, w
 Prints a table by depth layer and by the sign of η, and with ``--csv`` writes the per-failure
 table with these derived columns. ``--first-impacts N`` keeps the failures of impacts 0 … N−1
 (the flat virgin surface, where ``e_z`` is the surface normal).
+
+``--layers`` adds the same components for every particle of the finest level under the impact
+zone (within 30 µm of the axis, with plastic strain above 0.01), by depth layer, from the last
+frame of the run's ``fields.vtkhdf`` (the residual state after the last impact): whether the
+top layer carries a normal stress its free surface cannot.
 """
 
 from __future__ import annotations
@@ -114,11 +119,41 @@ def summarise(a: dict[str, np.ndarray]) -> list[str]:
     return lines
 
 
+def layers(fields: Path, frame: int = -1, radius: float = 30e-6, min_eqps: float = 0.01) -> list[str]:
+    """Mean σ_zz/σ_vm, τ_z/σ_vm and η by depth layer (top layer 1) of one frame of ``fields``."""
+    import h5py
+
+    with h5py.File(fields, "r") as h:
+        f = h["VTKHDF"]
+        n, off = f["NumberOfPoints"][:], f["Steps/PointOffsets"][:]
+        k = frame % len(n)
+        sl = slice(off[k], off[k] + n[k])
+        x = f["Points"][sl]
+        dev, p = f["PointData/deviatoric_stress"][sl], f["PointData/pressure"][sl]
+        dx, eqps = f["PointData/spacing"][sl], f["PointData/equivalent_plastic_strain"][sl]
+    s = dev.copy()
+    s[:, :3] -= p[:, None]  # σ = s − pI, Voigt xx yy zz xy yz xz like failures.csv
+    fine = dx <= dx.min() * (1 + 1e-9)
+    sel = fine & (np.hypot(x[:, 0], x[:, 1]) < radius) & (eqps > min_eqps)
+    depth = -x[:, 2] / dx.min()  # z = 0 is the original top surface
+    vm = von_mises(s)
+    out = [f"frame {k} of {fields}: {int(sel.sum())} finest particles within {radius * 1e6:g} µm of the axis "
+           f"with ε̄p > {min_eqps:g}",
+           "layer | n | depth/Δx | σzz/σvm | τ_z/σvm | η", "--- | --- | --- | --- | --- | ---"]
+    layer = np.ceil(depth).astype(int)
+    for L in sorted(set(layer[sel].tolist())):
+        m = sel & (layer == L)
+        out.append(f"{L} | {int(m.sum())} | {depth[m].mean():.2f} | {np.mean(s[m, 2] / vm[m]):.3g} | "
+                   f"{np.mean(np.hypot(s[m, 4], s[m, 5]) / vm[m]):.3g} | {np.nanmean(triaxiality(s[m])):.3g}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("--first-impacts", type=int, help="only the failures of impacts 0 … N−1")
     ap.add_argument("--csv", type=Path, help="write the per-failure table here")
+    ap.add_argument("--layers", action="store_true", help="also the residual stress by layer (fields.vtkhdf)")
     a = ap.parse_args(argv)
     if not (a.run_dir / "failures.csv").is_file():
         print(f"{a.run_dir / 'failures.csv'}: no such file (runs before failures.csv existed have none)",
@@ -129,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{a.run_dir}: no damage failure with a recorded stress", file=sys.stderr)
         return 1
     print("\n".join(summarise(res)))
+    if a.layers:
+        print()
+        print("\n".join(layers(a.run_dir / "fields.vtkhdf")))
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.writer(fh)

@@ -543,6 +543,27 @@ fn failure_stress_separates_the_traction_on_the_surface_plane_from_the_plane_str
     };
     let text = format!("{header}\n{}\n{}\n{}\n", row(1, 0.0, false), row(2, 0.5 * t, false), row(3, t, true));
     std::fs::write(dir.join("failures.csv"), text).unwrap();
+    // --layers: a 4×4×2 block of 5 µm particles, σ = diag(T, T, T/2) in the top layer and
+    // diag(T, T, 0) below it, in fields.vtkhdf (σ = s − pI, p = −tr σ / 3).
+    let dx = 5e-6;
+    let mut p = Particles::default();
+    for k in 0..2 {
+        for j in 0..4 {
+            for i in 0..4 {
+                let x = Vec3::new((i as f64 - 1.5) * dx, (j as f64 - 1.5) * dx, -(k as f64 + 0.5) * dx);
+                p.push(p.len() as u64, 0, x, dx, 0.55 * dx);
+                let n = p.len() - 1;
+                let szz = if k == 0 { 0.5 * t } else { 0.0 };
+                let pr = -(2.0 * t + szz) / 3.0;
+                p.pressure[n] = pr;
+                p.stress_dev[n] = fvpm::math::SymTensor3([t + pr, t + pr, szz + pr, 0.0, 0.0, 0.0]);
+                p.plastic[n].eqps = 0.02;
+            }
+        }
+    }
+    let mut w = VtkHdfWriter::create(&dir.join("fields.vtkhdf")).unwrap();
+    w.write_step(0.0, &p).unwrap();
+    drop(w);
     let code = format!(
         "import sys, math; sys.path.insert(0, 'postprocess'); import failure_stress as f\n\
          from pathlib import Path\n\
@@ -552,7 +573,13 @@ fn failure_stress_separates_the_traction_on_the_surface_plane_from_the_plane_str
          assert abs(a['triaxiality'][0] + 2/3) < 1e-12 and abs(a['plane_stress_triaxiality'][0] + 2/3) < 1e-12\n\
          assert abs(a['triaxiality'][1] + 5/3) < 1e-12 and abs(a['plane_stress_triaxiality'][1] + 2/3) < 1e-12\n\
          assert abs(a['sigma_zz_over_vm'][1] - 1.0) < 1e-12, a['sigma_zz_over_vm']\n\
-         assert f.main([{:?}]) == 0\n",
+         assert f.main([{:?}, '--layers']) == 0\n\
+         # printed to 3 significant digits\n\
+         rows = [r.split(' | ') for r in f.layers(Path({:?}) / 'fields.vtkhdf')[3:]]\n\
+         assert [r[0] for r in rows] == ['1', '2'] and rows[0][1] == '16', rows\n\
+         assert abs(float(rows[0][3]) - 1.0) < 1e-9 and abs(float(rows[0][5]) + 5/3) < 5e-3, rows\n\
+         assert abs(float(rows[1][3])) < 1e-9 and abs(float(rows[1][5]) + 2/3) < 5e-3, rows\n",
+        dir.display().to_string(),
         dir.display().to_string(),
         dir.display().to_string()
     );
