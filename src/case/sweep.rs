@@ -14,6 +14,10 @@
 //! values = [15, 30, 45, 60, 90]
 //! ```
 //!
+//! An optional `[set]` table gives keys every case of the sweep takes, without making them part
+//! of the case names (`"steady.min_impacts" = 60`: a rule for one study's runs that its base file
+//! does not have). A key may not be both set and swept.
+//!
 //! Axes are combined by *group*. In `cartesian` mode every axis is its own group unless it names
 //! one (`group = "damage-set"`); axes of one group are zipped (equal lengths, value `i` of each
 //! taken together). In `zip` mode all axes form one group. Groups are combined as a cartesian
@@ -72,6 +76,9 @@ struct SweepFile {
     /// The axes.
     #[serde(default)]
     axis: Vec<SweepAxis>,
+    /// Key paths (dotted, quoted) every case takes, applied to the base before the axes.
+    #[serde(default)]
+    set: toml::Table,
 }
 
 /// One point of a sweep.
@@ -117,7 +124,20 @@ pub fn parse_sweep_str(text: &str, file_label: &str, base_dir: &Path) -> Result<
         let key = super::error_key_path(&e).unwrap_or_else(|| "sweep".to_owned());
         InputError::new(file_label, key, super::one_line(e.message()))
     })?;
-    let (base_label, base_table) = load_base(file.base, file_label, base_dir)?;
+    let (base_label, mut base_table) = load_base(file.base, file_label, base_dir)?;
+    for (key, value) in file.set {
+        let err = |reason: String| InputError::new(file_label, format!("set.{key}"), reason);
+        if file.axis.iter().any(|a| a.key == key) {
+            return Err(err("is also an axis: a key is either set for every case or swept".to_owned()));
+        }
+        if !matches!(
+            value,
+            toml::Value::Integer(_) | toml::Value::Float(_) | toml::Value::String(_) | toml::Value::Boolean(_)
+        ) {
+            return Err(err(format!("must be a number, string or boolean, got a {}", value.type_str())));
+        }
+        apply_override(&mut base_table, &key, value).map_err(err)?;
+    }
     expand_sweep(file_label, base_label, &base_table, file.mode, &file.axis)
 }
 
@@ -285,6 +305,19 @@ mod tests {
     }
 
     const INLINE: &str = "[base.erodent]\nimpacts = 3\n";
+
+    #[test]
+    fn set_keys_reach_every_case_but_not_the_names_and_may_not_be_swept() {
+        let axis = "[[axis]]\nkey = \"erodent.angle_deg\"\nvalues = [15, 90]\n";
+        let s = parse(&format!("{INLINE}[set]\n\"steady.min_impacts\" = 60\n{axis}")).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(names(&s), ["erodent.angle_deg=15", "erodent.angle_deg=90"]);
+        assert!(s.cases.iter().all(|c| c.case.steady.min_impacts == 60 && c.case.erodent.impacts == 3));
+        let both = parse(&format!("{INLINE}[set]\n\"erodent.angle_deg\" = 30\n{axis}"));
+        assert_eq!(both.map_err(|e| e.key), Err("set.erodent.angle_deg".to_owned()));
+        let table = parse(&format!("{INLINE}[set]\n\"steady\" = {{ min_impacts = 60 }}\n{axis}"));
+        assert_eq!(table.map_err(|e| e.key), Err("set.steady".to_owned()));
+        assert!(parse(&format!("{INLINE}[set]\n\"steady.no_such_key\" = 1\n{axis}")).is_err());
+    }
 
     #[test]
     fn cartesian_product_runs_first_axis_slowest() {

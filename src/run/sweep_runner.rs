@@ -25,9 +25,10 @@
 //!
 //! Running a sweep again into the same folder continues it ([`start_mode`]): a case whose
 //! `summary.json` says `completed` is skipped (its figures go to `sweep.csv` as they are), unless
-//! the sweep changed only `erodent.impacts` or `steady.early_stop_relative_ci` and would not have
-//! stopped the run where it ended — not steady within a now larger budget, or an interval wider
-//! than the new target ([`StartMode::Extend`]: it continues from its final checkpoint, or,
+//! the sweep changed only `erodent.impacts`, `steady.early_stop_relative_ci` or
+//! `steady.min_impacts` and would not have stopped the run where it ended — not steady within a
+//! now larger budget, an interval wider than the new target, or a steady part shorter than the
+//! new least one ([`StartMode::Extend`]: it continues from its final checkpoint, or,
 //! where the checkpoint is gone — the study commits none of completed runs — runs again from
 //! the start, whose impacts are the same for the same seed, and goes on); a
 //! case that is `running` (interrupted or killed) and has a `checkpoint.h5` resumes from it; any
@@ -200,10 +201,11 @@ pub fn start_mode_for(case_dir: &Path, sc: &SweepCase) -> StartMode {
 }
 
 /// Whether a completed run (its folder's `case.toml` and summary `s`) goes on under the sweep's
-/// case `sc`: the two cases differ at most in `erodent.impacts` and
-/// `steady.early_stop_relative_ci` (and the thread count), `sc` allows more impacts than ran,
-/// and `sc` would not have stopped where the run ended — it was not steady, or its interval is
-/// wider than `sc`'s target ([`crate::run::steady::stops_early`]), or `sc` has no early stop.
+/// case `sc`: the two cases differ at most in `erodent.impacts`, `steady.early_stop_relative_ci`
+/// and `steady.min_impacts` (and the thread count), `sc` allows more impacts than ran, and `sc`
+/// would not have stopped where the run ended — it was not steady, its steady part is shorter
+/// than `sc`'s `min_impacts`, or its interval is wider than `sc`'s target
+/// ([`crate::run::steady::stops_early`]), or `sc` has no early stop.
 fn continues_under(case_dir: &Path, sc: &SweepCase, s: &Summary) -> bool {
     let Ok(mut ran) = crate::case::load_case(&case_dir.join("case.toml")) else { return false };
     let mut want = sc.case.clone();
@@ -211,10 +213,16 @@ fn continues_under(case_dir: &Path, sc: &SweepCase, s: &Summary) -> bool {
     want.numerics.threads = 0;
     ran.erodent.impacts = want.erodent.impacts;
     ran.steady.early_stop_relative_ci = want.steady.early_stop_relative_ci;
+    ran.steady.min_impacts = want.steady.min_impacts;
     if ran != want || s.n_impacts >= want.erodent.impacts as usize {
         return false;
     }
+    // A longer least steady part than the run's verdict rested on would not have called it
+    // steady there.
+    let least = want.steady.min_impacts as usize;
+    let long_enough = s.steady_from_impact.is_some_and(|b| s.n_impacts.saturating_sub(b) >= least);
     let stops = want.steady.early_stop
+        && long_enough
         && crate::run::steady::stops_early(
             s.steady,
             s.erosion_rate_mg_per_g,
@@ -540,8 +548,8 @@ fn run_one(
             StartMode::Resume => "resuming from its checkpoint".to_owned(),
             StartMode::Extend { ran } => format!(
                 "continuing from its checkpoint after {ran} impacts (its case now would not have stopped there: \
-                 budget {}, interval target {})",
-                case.erodent.impacts, case.steady.early_stop_relative_ci
+                 budget {}, interval target {}, least steady part {} impacts)",
+                case.erodent.impacts, case.steady.early_stop_relative_ci, case.steady.min_impacts
             ),
             _ => "starting".to_owned(),
         };
@@ -847,6 +855,8 @@ mod tests {
             let mut s = Summary::placeholder("c", "johnson-cook");
             s.status = RunStatus::Completed;
             (s.steady, s.n_impacts, s.erosion_rate_mg_per_g, s.erosion_rate_ci95_mg_per_g) = (steady, n, rate, ci);
+            // Steady over its last 25 impacts.
+            s.steady_from_impact = steady.then(|| n - 25);
             crate::io::summary::write_summary(&dir, &s).unwrap();
             start_mode_for(&dir, &SweepCase { case: want.clone(), ..base.clone() })
         };
@@ -870,6 +880,14 @@ mod tests {
         assert_eq!(mode(&ran, &ran, false, 100, 0.0, 0.0), StartMode::Skip);
         assert_eq!(mode(&ran, &more, false, 100, 0.0, 0.0), StartMode::Extend { ran: 100 });
         assert_eq!(mode(&ran, &other, false, 100, 0.0, 0.0), StartMode::Skip);
+        // A least steady part longer than the 25 impacts its verdict rested on continues it;
+        // one of 25 or fewer does not.
+        let mut longer = ran.clone();
+        longer.steady.min_impacts = 40;
+        let mut as_long = ran.clone();
+        as_long.steady.min_impacts = 25;
+        assert_eq!(mode(&ran, &longer, true, 60, 1.0, 0.3), extend);
+        assert_eq!(mode(&ran, &as_long, true, 60, 1.0, 0.3), StartMode::Skip);
         // A tighter target with the budget used up: nothing to run.
         assert_eq!(mode(&ran, &tighter, true, 100, 1.0, 0.8), StartMode::Skip);
         // Without its checkpoint a run that would continue starts again from impact 0; one
