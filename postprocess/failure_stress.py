@@ -40,18 +40,16 @@ from fvpm_post import read_failures  # noqa: E402
 SIGMA = ["sigma_xx_Pa", "sigma_yy_Pa", "sigma_zz_Pa", "sigma_xy_Pa", "sigma_yz_Pa", "sigma_xz_Pa"]
 
 
+def von_mises(s: np.ndarray) -> np.ndarray:
+    """σ_vm = √(3/2 s:s) of rows of Voigt stresses [xx, yy, zz, xy, yz, xz] (s = dev σ)."""
+    d = s[:, :3] - s[:, :3].mean(axis=1, keepdims=True)
+    return np.sqrt(1.5 * ((d**2).sum(axis=1) + 2.0 * (s[:, 3:] ** 2).sum(axis=1)))
+
+
 def triaxiality(s: np.ndarray) -> np.ndarray:
     """η = p/σ_vm with p = −tr σ/3 (positive in compression), for rows of Voigt stresses."""
-    p = -(s[:, 0] + s[:, 1] + s[:, 2]) / 3.0
-    d = s[:, :3] + p[:, None]
-    vm = np.sqrt(1.5 * ((d**2).sum(axis=1) + 2.0 * (s[:, 3:] ** 2).sum(axis=1)))
-    return p / np.where(vm > 0, vm, np.nan)
-
-
-def von_mises(s: np.ndarray) -> np.ndarray:
-    p = -(s[:, 0] + s[:, 1] + s[:, 2]) / 3.0
-    d = s[:, :3] + p[:, None]
-    return np.sqrt(1.5 * ((d**2).sum(axis=1) + 2.0 * (s[:, 3:] ** 2).sum(axis=1)))
+    vm = von_mises(s)
+    return -s[:, :3].mean(axis=1) / np.where(vm > 0, vm, np.nan)
 
 
 def plane_stress(s: np.ndarray) -> np.ndarray:
