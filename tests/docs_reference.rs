@@ -4,7 +4,7 @@
 //!
 //! * case keys and defaults: `fvpm::case::parse_case_str("")` (every default) → `to_table()`;
 //! * the meaning of every case key: the `///` doc comment of its field in `src/case/mod.rs`
-//!   (`Target`, `Erodent`, `Numerics`, `Steady`); the default written in brackets in that comment
+//!   (`Target`, `Erodent`, `Numerics`, `Steady`, `Damage`); the default written in brackets in that comment
 //!   must equal the real default;
 //! * units of case keys: [`CASE_UNITS`] below, keyed by dotted path (a key without a unit, or a
 //!   unit for a key that does not exist, fails);
@@ -68,6 +68,8 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("steady.early_stop", "–"),
     ("steady.early_stop_relative_ci", "– (fraction of the rate)"),
     ("steady.confidence", "–"),
+    ("damage.regularisation", "–"),
+    ("damage.length", "m"),
 ];
 
 /// Meaning of every material key, by dotted path (the path is also the override path below
@@ -461,17 +463,22 @@ fn generate() -> String {
     out.push_str(
         "Every key is optional; a missing key takes the default below (the default case is the study's \
          converged setup: a 100 µm SiC sphere at 55 m/s and 45° on Ti-6Al-4V, Johnson–Cook, 5.3 µm). \
-         Meanings are the doc comments of `fvpm::case::{Target, Erodent, Numerics, Steady}`.\n\n",
+         Meanings are the doc comments of `fvpm::case::{Target, Erodent, Numerics, Steady, Damage}`.\n\n",
     );
     let mut units: BTreeSet<&str> = CASE_UNITS.iter().map(|(p, _)| *p).collect();
-    for (section, strukt) in
-        [("target", "Target"), ("erodent", "Erodent"), ("numerics", "Numerics"), ("steady", "Steady")]
-    {
+    for (section, strukt) in [
+        ("target", "Target"),
+        ("erodent", "Erodent"),
+        ("numerics", "Numerics"),
+        ("steady", "Steady"),
+        ("damage", "Damage"),
+    ] {
         case_section(&mut out, &src, &table, section, strukt, &mut units);
     }
     assert!(units.is_empty(), "CASE_UNITS names keys the case does not have: {units:?}");
     let known: BTreeSet<&str> = table.keys().map(String::as_str).collect();
-    let expected: BTreeSet<&str> = ["target", "erodent", "numerics", "steady", "material"].into_iter().collect();
+    let expected: BTreeSet<&str> =
+        ["target", "erodent", "numerics", "steady", "damage", "material"].into_iter().collect();
     assert_eq!(known, expected, "case sections changed: document the new one");
     out.push_str("### `[material]` (overrides)\n\n");
     out.push_str(

@@ -83,6 +83,8 @@ pub struct ResolvedCase {
     pub numerics: Numerics,
     /// `[steady]`: steady-state detection.
     pub steady: Steady,
+    /// `[damage]`: what removes a particle by damage.
+    pub damage: Damage,
     /// `[material]`: overrides of the material file, free-form key paths such as
     /// `johnson-cook.damage.d3 = 1.2`; empty by default. Validated by the material loader.
     pub material: toml::Table,
@@ -339,6 +341,53 @@ impl Default for Steady {
             early_stop: false,
             early_stop_relative_ci: 0.0,
             confidence: 0.95,
+        }
+    }
+}
+
+/// `[damage]`: the removal criterion (method.md §6.3–6.4). Defaults in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Damage {
+    /// `"local"`: a particle is removed when its own damage D = Σ Δε̄ᵖ/ε_f reaches 1 (the study's
+    /// rule; the removed mass per impact depends on Δx where one impact's plastic layer is
+    /// thinner than a particle). `"nonlocal"`: when the damage averaged over a ball of radius
+    /// `length` with the bell weight (1 − r²/ℓ²)², normalised over the body and with the removed
+    /// particles keeping their share, reaches 1 (solver::nonlocal_damage; Pijaudier-Cabot &
+    /// Bažant 1987); the local damage, plasticity and elasticity are unchanged \[`"local"`\].
+    pub regularisation: Regularisation,
+    /// Material length ℓ of the nonlocal rule, m, > 0 with `"nonlocal"` (ignored by
+    /// `"local"`) [0.0]. It stands for the size of the material volume that fails as a whole, a
+    /// length of the alloy's microstructure: choose it from the material, not from the mesh,
+    /// and keep it fixed in a study. The average is a sum over the particles in the ball, whose
+    /// error for a damage layer ℓ/4 thick is 8–13 % at Δx = ℓ/2 and ≤ 4 % at ℓ/4
+    /// (tests/nonlocal_damage.rs): run at Δx ≤ ℓ/3.
+    pub length: f64,
+}
+
+/// The spellings of [`Damage::regularisation`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Regularisation {
+    /// `"local"`: Dᵢ ≥ 1.
+    #[default]
+    Local,
+    /// `"nonlocal"`: D̄ᵢ ≥ 1 over the length ℓ.
+    Nonlocal,
+}
+
+impl Default for Damage {
+    fn default() -> Self {
+        Damage { regularisation: Regularisation::Local, length: 0.0 }
+    }
+}
+
+impl Damage {
+    /// The solver's removal criterion.
+    pub fn solver_rule(&self) -> crate::solver::DamageRegularisation {
+        match self.regularisation {
+            Regularisation::Local => crate::solver::DamageRegularisation::Local,
+            Regularisation::Nonlocal => crate::solver::DamageRegularisation::Nonlocal { length: self.length },
         }
     }
 }
@@ -663,7 +712,7 @@ mod tests {
         let table = schema();
         let case: ResolvedCase = toml::Value::Table(table.clone()).try_into().unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(case, ResolvedCase::default());
-        assert_eq!(table.len(), 5, "sections: {:?}", table.keys().collect::<Vec<_>>());
+        assert_eq!(table.len(), 6, "sections: {:?}", table.keys().collect::<Vec<_>>());
     }
 
     #[test]

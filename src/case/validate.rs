@@ -198,6 +198,14 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     }
     non_negative(file, "numerics.stress_reconstruction", n.stress_reconstruction)?;
 
+    // [damage]
+    let l = case.damage.length;
+    if case.damage.regularisation == super::Regularisation::Nonlocal && !(l.is_finite() && l > 0.0) {
+        return err("damage.length", format!("must be > 0 with regularisation = \"nonlocal\", got {}", fmt_num(l)));
+    } else {
+        non_negative(file, "damage.length", case.damage.length)?;
+    }
+
     // [steady]
     if s.min_impacts < 2 {
         return err("steady.min_impacts", format!("must be >= 2 (a slope needs two points), got {}", s.min_impacts));

@@ -4,7 +4,9 @@
 //! per-failure figures); this file gives each failure: the impact, where the particle was
 //! (`z = 0` is the target's original top surface, so `−z/Δx` is its depth in spacings), its
 //! refinement level's spacing, the figures of [`FailureRecord`] and the Cauchy stress
-//! `σ = s − pI` of the removal step, from which `η = p/σ_vm = −tr σ / (3 σ_vm)` can be checked
+//! `σ = s − pI` of the removal step, its local damage `D`, its nonlocal damage `D̄` (removal by the
+//! nonlocal rule, [`crate::solver::nonlocal_damage`]; empty under the local rule) and its material
+//! volume `V − V̂`, from which `η = p/σ_vm = −tr σ / (3 σ_vm)` can be checked
 //! and the traction `σ·n` on any plane evaluated. Rewritten whole with the summary, from the
 //! records the checkpoint carries; records from checkpoints older than the position and stress
 //! fields leave those cells empty.
@@ -19,7 +21,7 @@ use std::path::Path;
 pub const FAILURES_FILE: &str = "failures.csv";
 
 /// Column names of `failures.csv`, in order.
-pub const FAILURES_COLUMNS: [&str; 20] = [
+pub const FAILURES_COLUMNS: [&str; 23] = [
     "impact",
     "particle_id",
     "fragment",
@@ -40,6 +42,9 @@ pub const FAILURES_COLUMNS: [&str; 20] = [
     "sigma_xy_Pa",
     "sigma_yz_Pa",
     "sigma_xz_Pa",
+    "damage",
+    "nonlocal_damage",
+    "material_volume_m3",
 ];
 
 /// The impact each failure belongs to: impact `k` owns the `failed_particles` records that
@@ -75,6 +80,9 @@ pub fn failures_csv_text(failures: &[FailureRecord], impacts: &[ImpactRecord]) -
         for c in 0..6 {
             row.push(opt(f.stress.map(|t| t[c])));
         }
+        for v in [f.damage, f.nonlocal_damage, f.volume] {
+            row.push(opt(v));
+        }
         s.push_str(&row.join(","));
         s.push('\n');
     }
@@ -104,6 +112,9 @@ mod tests {
             position: stress.map(|_| [1e-6, -2e-6, -2.65e-6]),
             spacing: stress.map(|_| 5.3e-6),
             stress,
+            damage: stress.map(|_| 1.02),
+            nonlocal_damage: None,
+            volume: stress.map(|_| 1.4e-16),
         }
     }
 
@@ -127,6 +138,11 @@ mod tests {
         assert_eq!(new[1], "7");
         assert_eq!(new[16].parse::<f64>().ok(), Some(-3.0e8));
         let old: Vec<&str> = lines[2].split(',').collect();
-        assert_eq!((old[3], old[12], old[19]), ("", "", ""));
+        assert_eq!((old[3], old[12], old[19], old[20]), ("", "", "", ""));
+        // The local rule's record: its damage and volume, no nonlocal damage.
+        assert_eq!(
+            (new[20].parse::<f64>().ok(), new[21], new[22].parse::<f64>().ok()),
+            (Some(1.02), "", Some(1.4e-16))
+        );
     }
 }

@@ -228,6 +228,7 @@ pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
         curvature_clip: case.numerics.stress_reconstruction,
         ale: crate::solver::ale::AleParams { shift: case.numerics.ale_shift, distortion: case.numerics.ale_distortion },
         multirate: case.numerics.multirate,
+        damage_regularisation: case.damage.solver_rule(),
         ..Default::default()
     }
 }

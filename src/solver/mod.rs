@@ -12,7 +12,8 @@
 //!    Riemann dissipation), `integrator::body_forces` (damping, gravity),
 //!    `contact_forces::apply_contact_forces` (Hertz penalty, friction);
 //! 6. `integrator::closing_kick` with the new accelerations; state checks;
-//! 7. [`removal::remove_failed`]: particles with damage ≥ 1 and detached fragments.
+//! 7. [`removal::remove_failed`]: particles with damage ≥ 1 (or, with the nonlocal rule,
+//!    averaged damage D̄ ≥ 1, [`nonlocal_damage`]) and detached fragments.
 //!
 //! With `SolverParams::multirate` a multi-level target steps level l at `2ˡ Δt`: one
 //! [`Solver::advance`] is then a cycle of substeps, each these stages on the rows and pairs
@@ -33,6 +34,7 @@ mod geometry_refresh;
 mod integrator;
 pub mod kinematics;
 pub mod multirate;
+pub mod nonlocal_damage;
 mod outcome;
 mod pair_lanes;
 mod params;
@@ -44,7 +46,8 @@ mod workspace;
 
 pub use outcome::{StageTimes, StepError, StepInfo};
 pub use params::{
-    SolverParams, DEFAULT_ALE, DEFAULT_CFL, DEFAULT_CONTACT_CFL, DEFAULT_CURVATURE_CLIP, DEFAULT_GEOMETRY_TOLERANCE,
+    DamageRegularisation, SolverParams, DEFAULT_ALE, DEFAULT_CFL, DEFAULT_CONTACT_CFL, DEFAULT_CURVATURE_CLIP,
+    DEFAULT_GEOMETRY_TOLERANCE,
 };
 pub use state::{ContactSummary, EnergyBook, Erodent, FailureRecord, World};
 pub use workspace::Workspace;

@@ -75,6 +75,23 @@ pub struct SolverParams {
     /// kick–drift–kick by pair class `min(lᵢ, lⱼ)`), a cycle of `2^{l_max}` substeps per
     /// [`super::Solver::advance`]. Default false (every level at the finest level's Δt).
     pub multirate: bool,
+    /// What removes a particle by damage ([`super::removal`]). Default
+    /// [`DamageRegularisation::Local`].
+    pub damage_regularisation: DamageRegularisation,
+}
+
+/// The removal criterion (method.md §6.3–6.4).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum DamageRegularisation {
+    /// A particle goes when its own damage reaches 1, `Dᵢ ≥ 1` (the study's rule).
+    #[default]
+    Local,
+    /// A particle goes when the damage averaged over a ball of radius `length` (m) reaches 1,
+    /// `D̄ᵢ ≥ 1` ([`super::nonlocal_damage`]).
+    Nonlocal {
+        /// The material length ℓ (m), the radius of the bell weight.
+        length: f64,
+    },
 }
 
 impl Default for SolverParams {
@@ -93,6 +110,7 @@ impl Default for SolverParams {
             ale: DEFAULT_ALE,
             connection_area_fraction: 0.07,
             multirate: false,
+            damage_regularisation: DamageRegularisation::Local,
         }
     }
 }

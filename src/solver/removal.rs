@@ -29,7 +29,7 @@
 //! [`super::SolverParams::connection_area_fraction`] times the face area min(Δxᵢ, Δxⱼ)² of
 //! the finer of the two: a chip hanging by a sliver of support overlap is detached.
 
-use super::{FailureRecord, Solver, StepError, World};
+use super::{DamageRegularisation, FailureRecord, Solver, StepError, World};
 use crate::geometry::Geometry;
 use crate::material::damage::triaxiality;
 use crate::neighbours::NeighbourCsr;
@@ -40,12 +40,23 @@ use std::collections::VecDeque;
 /// the solver whole because a removal updates its state: neighbour lists, the geometry of the
 /// spheres it touched, weights and the ALE reference of the surviving particles.
 pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, StepError> {
-    let failed = world.particles.plastic.iter().any(|s| s.damage >= 1.0);
+    let failed = match solver.params.damage_regularisation {
+        DamageRegularisation::Local => world.particles.plastic.iter().any(|s| s.damage >= 1.0),
+        DamageRegularisation::Nonlocal { length } => {
+            solver.ws.nonlocal.evaluate(length, &world.particles, &world.failures)
+        }
+    };
     if !failed {
         return Ok(0);
     }
+    let mut keep: Vec<bool> = match solver.params.damage_regularisation {
+        DamageRegularisation::Local => world.particles.plastic.iter().map(|s| s.damage < 1.0).collect(),
+        // NaN (not evaluated: it cannot fail) keeps the particle.
+        DamageRegularisation::Nonlocal { .. } => {
+            solver.ws.nonlocal.nonlocal.iter().map(|d| d.is_nan() || *d < 1.0).collect()
+        }
+    };
     let mut total = 0;
-    let mut keep: Vec<bool> = world.particles.plastic.iter().map(|s| s.damage < 1.0).collect();
     let mut fragment = false;
     loop {
         let removed_here = keep.iter().filter(|k| !**k).count();
@@ -104,6 +115,8 @@ pub fn fold_volume_jumps(p: &mut Particles, old_volume: &[f64]) {
 #[allow(clippy::needless_range_loop)] // several SoA arrays are indexed together
 fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool) {
     let g = solver.material.shear_modulus();
+    let nonlocal = matches!(solver.params.damage_regularisation, DamageRegularisation::Nonlocal { .. })
+        .then_some(&solver.ws.nonlocal.nonlocal[..]);
     let p = &world.particles;
     // Surviving neighbours of removed particles (for the lost-domain diagnostic).
     let mut beside = vec![false; p.len()];
@@ -138,6 +151,12 @@ fn compact(solver: &mut Solver, world: &mut World, keep: &[bool], fragment: bool
                 position: Some([p.position[i].x, p.position[i].y, p.position[i].z]),
                 spacing: Some(p.spacing[i]),
                 stress: Some(p.stress_dev[i].with_pressure(p.pressure[i]).0),
+                damage: Some(st.damage),
+                nonlocal_damage: nonlocal
+                    .filter(|_| !fragment)
+                    .and_then(|d| d.get(i).copied())
+                    .filter(|d| d.is_finite()),
+                volume: Some(p.material_volume(i)),
             });
         }
     }

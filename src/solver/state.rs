@@ -69,6 +69,19 @@ pub struct FailureRecord {
     /// state behind [`Self::triaxiality`], whose `η = −tr σ / (3 σ_vm)` it reproduces.
     #[serde(default)]
     pub stress: Option<[f64; 6]>,
+    /// Local damage `D = Σ Δε̄ᵖ/ε_f` in the removal step (–): ≥ 1 for a local removal, any value
+    /// for a nonlocal one or a fragment. `None` in records written before the field existed, as
+    /// the next two.
+    #[serde(default)]
+    pub damage: Option<f64>,
+    /// Nonlocal damage `D̄` in the removal step (–, [`super::nonlocal_damage`]): ≥ 1 for a
+    /// removal by the nonlocal rule; `None` under the local rule and for fragments.
+    #[serde(default)]
+    pub nonlocal_damage: Option<f64>,
+    /// Material volume `V − V̂` in the removal step (m³): with `position` and `damage`, the
+    /// contribution the removed particle keeps in its neighbours' nonlocal damage.
+    #[serde(default)]
+    pub volume: Option<f64>,
 }
 
 /// Everything that evolves: the target, the erodent and the books.

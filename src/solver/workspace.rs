@@ -2,6 +2,7 @@
 
 use super::ale::RemapScratch;
 use super::fluxes::FluxScratch;
+use super::nonlocal_damage::NonlocalScratch;
 use crate::material::ConstitutiveError;
 use crate::math::{Mat3, Vec3};
 use crate::particles::ParticleId;
@@ -33,6 +34,8 @@ pub struct Workspace {
     pub(super) shift: Vec<Vec3>,
     pub(super) xdot: Vec<Vec3>,
     pub(super) remap: RemapScratch,
+    /// Removal by the nonlocal rule: the grid and the averages `D̄ᵢ`.
+    pub(super) nonlocal: NonlocalScratch,
 }
 
 /// Scratch of the contact stage ([`super::contact`]).
