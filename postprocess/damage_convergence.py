@@ -15,7 +15,8 @@ over the finest-level particles:
 * ``∫D dV``: the damage integrated over the material volume (µm³; ``m/ρ`` per particle), the
   field's content, which converges when the field converges in the mean even where the local
   maximum does not;
-* ``D̄ℓ max``: the highest value of the damage averaged over a ball of radius ℓ with the bell weight
+* ``D̄ℓ max``: the highest value (at the 300 most damaged particles and a sample of 2000 with D
+  above a third of the maximum) of the damage averaged over a ball of radius ℓ with the bell weight
   ``(1 − r²/ℓ²)²``, normalised over the body (the nonlocal rule's ``D̄``,
   ``src/solver/nonlocal_damage.rs``), for each ℓ of ``--lengths`` (µm). The particles removed up
   to that impact count with the centre and mass of ``failures.csv`` (volume m/ρ₀) and damage
@@ -66,7 +67,8 @@ def read_frames(fields: Path) -> tuple[int, callable]:
 
 
 def removed_up_to(run: Path, impact: int, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centres, volumes and damages of the particles removed in impacts 0 … impact (0-based)."""
+    """Centres, volumes and damages of the particles removed in impacts 0 … impact (failures.csv's
+    0-based ``impact``)."""
     path = run / "failures.csv"
     xs, vs, ds = [], [], []
     if path.is_file():
@@ -110,23 +112,31 @@ def analyse(run: Path, impacts: list[int], lengths: list[float], radius: float) 
     n_frames, frame = read_frames(run / "fields.vtkhdf")
     out = {"run": run, "dx": dx, "rows": {}, "profile": None}
     for imp in impacts:
-        k = imp - 1
+        k = imp  # frame 0 is the initial state, frame k the end of impact k
         if k >= n_frames:
             continue
         f = frame(k)
         fine = f["spacing"] <= dx * (1 + 1e-9)
         x, v, d = f["x"][fine], f["volume"][fine], f["damage"][fine]
-        gx, gv, gd = removed_up_to(run, k, rho0)
+        gx, gv, gd = removed_up_to(run, imp - 1, rho0)
         allx, allv, alld = np.vstack([x, gx]), np.concatenate([v, gv]), np.concatenate([d, gd])
         row = {"dmax": float(d.max()), "dint": float((v * d).sum()) * 1e18, "removed": len(gd),
                "eint": float((v * f["eqps"][fine]).sum()) * 1e18, "wint": float((v * f["work"][fine]).sum()) * 1e6}
-        # D̄ can only peak where D is high: query the particles within 2ℓ of the 200 most damaged.
-        hot = allx[np.argsort(alld)[-200:]]
+        # D̄ peaks where D is high: it is evaluated at the 300 most damaged particles and at up to
+        # 2000 others (a fixed-seed sample) with D above a third of the maximum.
+        order = np.argsort(d)
+        top = order[-300:]
+        rest = np.flatnonzero(d > d.max() / 3.0)
+        rest = np.setdiff1d(rest, top)
+        if len(rest) > 2000:
+            rest = np.random.default_rng(1).choice(rest, 2000, replace=False)
+        query = x[np.concatenate([top, rest])]
         for ell in lengths:
-            near = np.min(((x[:, None, :] - hot[None, :, :]) ** 2).sum(axis=2), axis=1) < (2 * ell * 1e-6) ** 2
-            row[ell] = averaged_max(allx, allv, alld, x[near], ell * 1e-6)
+            lo, hi = query.min(axis=0) - ell * 1e-6, query.max(axis=0) + ell * 1e-6
+            box = np.all((allx >= lo) & (allx <= hi), axis=1)
+            row[ell] = averaged_max(allx[box], allv[box], alld[box], query, ell * 1e-6)
         out["rows"][imp] = row
-    last = min(max(impacts), n_frames) - 1
+    last = min(max(impacts), n_frames - 1)
     f = frame(last)
     fine = f["spacing"] <= dx * (1 + 1e-9)
     axis = fine & (np.hypot(f["x"][:, 0], f["x"][:, 1]) < radius * 1e-6)
@@ -136,8 +146,24 @@ def analyse(run: Path, impacts: list[int], lengths: list[float], radius: float) 
         m = axis & (layer == L)
         prof.append((float(np.mean(-f["x"][m, 2])) * 1e6, int(m.sum()), float(f["damage"][m].mean()),
                      float(f["damage"][m].max()), float(f["eqps"][m].mean()), float(f["eqps"][m].max())))
-    out["profile"] = (last + 1, prof)
+    out["profile"] = (last, prof)
     return out
+
+
+def energy_book(run: Path) -> dict[str, float] | None:
+    """The energy book (J) of the run's ``checkpoint.h5`` (its world's ``energy``), or None."""
+    import json
+
+    import h5py
+
+    path = run / "checkpoint.h5"
+    if not path.is_file():
+        return None
+    with h5py.File(path, "r") as h:
+        raw = h["state_json"][()]
+    text = raw.decode() if isinstance(raw, bytes) else bytes(raw).decode()
+    state = json.loads(text)
+    return state.get("world", state).get("energy")
 
 
 def tables(results: list[dict], lengths: list[float]) -> list[str]:
@@ -168,9 +194,20 @@ def tables(results: list[dict], lengths: list[float]) -> list[str]:
             if row is None or r is finest:
                 continue
             cells = [f"{r['dx'] * 1e6:.2f}", str(imp)]
-            cells += [f"{row[k] / ref[k]:.2f}" for k in ("wint", "eint", "dmax", "dint")]
-            cells += [f"{row[e] / ref[e]:.2f}" for e in lengths]
+            cells += [f"{row[k] / ref[k]:.2f}" if ref[k] else "–" for k in ("wint", "eint", "dmax", "dint")]
+            cells += [f"{row[e] / ref[e]:.2f}" if ref[e] else "–" for e in lengths]
             lines.append("| " + " | ".join(cells) + " |")
+    books = [(r, energy_book(r["run"])) for r in sorted(results, key=lambda r: -r["dx"])]
+    if any(b for _, b in books):
+        lines += ["", "Where the energy the sphere gave the target went, over the run so far (µJ; the checkpoint's "
+                  "energy book):", "",
+                  "| Δx (µm) | contact work | plastic work | Riemann (flux) dissipation | damping | plastic + flux |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for r, b in books:
+            if b:
+                lines.append(f"| {r['dx'] * 1e6:.2f} | {b['contact_work'] * 1e6:.2f} | {b['plastic_work'] * 1e6:.2f} | "
+                             f"{b['flux_dissipation'] * 1e6:.2f} | {b['damping'] * 1e6:.2f} | "
+                             f"{(b['plastic_work'] + b['flux_dissipation']) * 1e6:.2f} |")
     for r in sorted(results, key=lambda r: -r["dx"]):
         imp, prof = r["profile"]
         lines += ["", f"Depth profile after impact {imp}, Δx = {r['dx'] * 1e6:.2f} µm (finest particles within the "

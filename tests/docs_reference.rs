@@ -63,6 +63,7 @@ const CASE_UNITS: &[(&str, &str)] = &[
     ("numerics.threads", "–"),
     ("numerics.stress_reconstruction", "– (of the pair jump)"),
     ("numerics.multirate", "–"),
+    ("numerics.riemann_dissipation", "– (of ρ̄c)"),
     ("steady.min_impacts", "impacts"),
     ("steady.min_eroded_particles", "particles (ρ₀Δx³)"),
     ("steady.early_stop", "–"),

@@ -279,6 +279,12 @@ pub struct Numerics {
     /// coarse levels cost less per unit of simulated time. Not with `ale_shift` > 0. Not
     /// physics-neutral: see BENCHMARKS.md "Multi-rate stepping" for its validation \[false\].
     pub multirate: bool,
+    /// Factor on the impedances of the acoustic Riemann dissipation of the pair fluxes
+    /// (solver::fluxes, `½|βᵢⱼ|(Z_p Δuₙ n + Z_s Δuₜ)` with `Z = ρ̄c`), from 0 to 1: 1 is the linear
+    /// acoustic Riemann solver, 0 the central traction alone. The dissipation is first order in
+    /// Δx and takes part of an impact's energy that the plastic work would otherwise get
+    /// (docs/convergence.md) \[1.0\].
+    pub riemann_dissipation: f64,
 }
 
 impl Numerics {
@@ -307,6 +313,7 @@ impl Default for Numerics {
             threads: 0,
             stress_reconstruction: crate::solver::DEFAULT_CURVATURE_CLIP,
             multirate: false,
+            riemann_dissipation: 1.0,
         }
     }
 }

@@ -197,6 +197,12 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
         );
     }
     non_negative(file, "numerics.stress_reconstruction", n.stress_reconstruction)?;
+    if !(n.riemann_dissipation >= 0.0 && n.riemann_dissipation <= 1.0) {
+        return err(
+            "numerics.riemann_dissipation",
+            format!("must be in [0, 1], got {}", fmt_num(n.riemann_dissipation)),
+        );
+    }
 
     // [damage]
     let l = case.damage.length;

@@ -229,6 +229,7 @@ pub fn solver_params(case: &ResolvedCase, mat: &Material) -> SolverParams {
         ale: crate::solver::ale::AleParams { shift: case.numerics.ale_shift, distortion: case.numerics.ale_distortion },
         multirate: case.numerics.multirate,
         damage_regularisation: case.damage.solver_rule(),
+        riemann_dissipation: case.numerics.riemann_dissipation,
         ..Default::default()
     }
 }

@@ -508,8 +508,8 @@ impl Solver {
     /// The flux stage's options: the wave speeds and the parameters' reconstruction settings.
     fn flux_options(&self) -> fluxes::FluxOptions {
         fluxes::FluxOptions {
-            c_long: self.c_long,
-            c_shear: self.c_shear,
+            c_long: self.c_long * self.params.riemann_dissipation,
+            c_shear: self.c_shear * self.params.riemann_dissipation,
             reconstruct: self.params.reconstruct,
             curvature_clip: self.params.curvature_clip,
         }

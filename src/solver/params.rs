@@ -78,6 +78,10 @@ pub struct SolverParams {
     /// What removes a particle by damage ([`super::removal`]). Default
     /// [`DamageRegularisation::Local`].
     pub damage_regularisation: DamageRegularisation,
+    /// Factor on the impedances `Z_p = ρ̄c_L`, `Z_s = ρ̄c_S` of the acoustic Riemann dissipation
+    /// of the pair fluxes ([`super::fluxes`]): 1 is the linear acoustic Riemann solver, 0 the
+    /// central traction alone. Default 1.
+    pub riemann_dissipation: f64,
 }
 
 /// The removal criterion (method.md §6.3–6.4).
@@ -111,6 +115,7 @@ impl Default for SolverParams {
             connection_area_fraction: 0.07,
             multirate: false,
             damage_regularisation: DamageRegularisation::Local,
+            riemann_dissipation: 1.0,
         }
     }
 }
