@@ -143,7 +143,7 @@ fn a_hot_layer_thinner_than_the_length_averages_alike_at_spacings_of_a_half_a_th
             // On the axis, which the lattice is symmetric about.
             let (d, _) = g.average(&Vec3::new(0.0, 0.0, qz)).unwrap();
             let rel = (d - exact).abs() / exact;
-            println!("VERIFY hot layer λ = ℓ/4, Δx = ℓ/{m}, depth {:.2} ℓ: D̄ = {d:.5} against the continuum {exact:.5} ({:.2} %, bound {:.0} %)", qz.abs() / l, 100.0 * rel, 100.0 * bound);
+            println!("hot layer λ = ℓ/4, Δx = ℓ/{m}, depth {:.2} ℓ: D̄ = {d:.5} against the continuum {exact:.5} ({:.2} %, bound {:.0} %)", qz.abs() / l, 100.0 * rel, 100.0 * bound);
             assert!(
                 rel <= bound,
                 "Δx = ℓ/{m}, z = {qz:e}: D̄ = {d:.5} against the continuum {exact:.5} ({:.2} %)",

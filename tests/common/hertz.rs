@@ -86,7 +86,32 @@ fn surface_offset(history: &[(f64, f64, f64)], k_hertz: f64) -> f64 {
     }
 }
 
-pub fn hertz_impact(s: &HertzSetup, name: &str) -> HertzResult {
+/// Hertz's figures for the impact of [`hertz_case`] (rigid sphere, E* = E/(1 − ν²)).
+#[derive(Clone, Copy, Debug)]
+pub struct HertzTheory {
+    /// Sphere radius R (m).
+    pub radius: f64,
+    /// E* (Pa) and ν of the target.
+    pub e_star: f64,
+    pub poisson: f64,
+    /// Contact radius at the peak (m), contact time (s), peak force (N), peak approach (m).
+    pub a: f64,
+    pub tc: f64,
+    pub fmax: f64,
+    pub dmax: f64,
+}
+
+impl HertzTheory {
+    /// Contact radius a = (3FR/4E*)^{1/3} (m) and peak pressure p₀ = 3F/(2πa²) (Pa) at force F.
+    pub fn contact_at(&self, force: f64) -> (f64, f64) {
+        let a = (3.0 * force * self.radius / (4.0 * self.e_star)).cbrt();
+        (a, 3.0 * force / (2.0 * std::f64::consts::PI * a * a))
+    }
+}
+
+/// The case of one normal elastic impact (a 2 mm SiC sphere at 10 m/s on Ti-6Al-4V whose yield
+/// is out of reach) at the set-up's resolution, and Hertz's figures for it.
+pub fn hertz_case(s: &HertzSetup) -> (fvpm::case::ResolvedCase, HertzTheory) {
     let mat = ti64(ModelName::LinearHardening, "[linear-hardening]\na = 1.0e13\n");
     let (rs, rho_s, v0) = (1.0e-3, 3100.0, 10.0);
     let e_star = mat.elastic.youngs_modulus / (1.0 - mat.elastic.poisson_ratio.powi(2));
@@ -116,6 +141,14 @@ pub fn hertz_impact(s: &HertzSetup, name: &str) -> HertzResult {
     );
     let mut case = fvpm::case::parse_case_str(&text, "hertz.toml").expect("case");
     case.target.fine_width = s.fine_width_radii * a;
+    let theory = HertzTheory { radius: rs, e_star, poisson: mat.elastic.poisson_ratio, a, tc, fmax, dmax };
+    (case, theory)
+}
+
+pub fn hertz_impact(s: &HertzSetup, name: &str) -> HertzResult {
+    let (case, th) = hertz_case(s);
+    let (rs, e_star, tc, fmax, a) = (th.radius, th.e_star, th.tc, th.fmax, th.a);
+    let dx = case.target.finest_spacing;
     let spec = fvpm::run::setup::target_spec(&case);
     let depth = spec.boxes().depth.last().copied().expect("levels");
     let mut probe = ContactProbe { history: Some(Vec::new()), ..Default::default() };

@@ -99,7 +99,7 @@ impl fvpm::run::RunObserver for ContactProbe {
 pub fn run_impacts(
     case: fvpm::case::ResolvedCase,
     name: &str,
-    probe: &mut ContactProbe,
+    probe: &mut dyn fvpm::run::RunObserver,
 ) -> (Vec<fvpm::io::summary::ImpactRecord>, usize) {
     let dir = std::env::temp_dir().join(format!("fvpm-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
