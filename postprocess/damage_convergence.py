@@ -19,8 +19,8 @@ over the finest-level particles:
   above a third of the maximum) of the damage averaged over a ball of radius ℓ with the bell weight
   ``(1 − r²/ℓ²)²``, normalised over the body (the nonlocal rule's ``D̄``,
   ``src/solver/nonlocal_damage.rs``), for each ℓ of ``--lengths`` (µm). The particles removed up
-  to that impact count with the centre and mass of ``failures.csv`` (volume m/ρ₀) and damage
-  max(1, D) (its ``damage`` column where the file has one);
+  to that impact count with the centre of ``failures.csv``, its material volume (m/ρ₀ in files
+  older than that column) and damage max(1, D) (1 in files older than the ``damage`` column);
 
 and for the last impact the depth profile under the impact spot (particles within ``--radius``
 µm of the axis): mean and maximum D and ε̄ᵖ by layer, the layer's centre depth in µm.
@@ -32,12 +32,15 @@ finest run's says which ℓ makes the averaged field independent of Δx.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import tomllib
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from fvpm_post import read_failures  # noqa: E402
 
 #: Reference density of Ti-6Al-4V (kg/m³) when the case's material file cannot be read.
 RHO0_FALLBACK = 4430.0
@@ -69,18 +72,15 @@ def read_frames(fields: Path) -> tuple[int, callable]:
 def removed_up_to(run: Path, impact: int, rho0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Centres, volumes and damages of the particles removed in impacts 0 … impact (failures.csv's
     0-based ``impact``)."""
-    path = run / "failures.csv"
-    xs, vs, ds = [], [], []
-    if path.is_file():
-        with path.open() as fh:
-            for row in csv.DictReader(fh):
-                if int(row["impact"]) > impact or not row.get("x_m"):
-                    continue
-                xs.append([float(row["x_m"]), float(row["y_m"]), float(row["z_m"])])
-                vs.append(float(row["eroded_mass_kg"]) / rho0)
-                d = row.get("damage") or ""
-                ds.append(max(1.0, float(d)) if d else 1.0)
-    return np.asarray(xs).reshape(-1, 3), np.asarray(vs), np.asarray(ds)
+    if not (run / "failures.csv").is_file():
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+    f = read_failures(run)
+    keep = (f["impact"] <= impact) & np.isfinite(f["x_m"])
+    x = np.column_stack([f["x_m"], f["y_m"], f["z_m"]])[keep]
+    v = f["material_volume_m3"][keep] if "material_volume_m3" in f else np.full(int(keep.sum()), np.nan)
+    v = np.where(np.isfinite(v), v, f["eroded_mass_kg"][keep] / rho0)
+    d = f["damage"][keep] if "damage" in f else np.full(int(keep.sum()), np.nan)
+    return x, v, np.where(np.isfinite(d), np.maximum(d, 1.0), 1.0)
 
 
 def averaged_max(x: np.ndarray, v: np.ndarray, d: np.ndarray, query: np.ndarray, length: float) -> float:

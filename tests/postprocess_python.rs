@@ -539,7 +539,7 @@ fn failure_stress_separates_the_traction_on_the_surface_plane_from_the_plane_str
     let header = fvpm::io::failures::FAILURES_COLUMNS.join(",");
     let t = 1.0e9;
     let row = |id: u32, szz: f64, frag: bool| {
-        format!("0,{id},{frag},0,0,-2.65e-6,5.3e-6,1e-13,1e9,2e9,1e9,0.01,0,false,{t:e},{t:e},{szz:e},0,0,0")
+        format!("0,{id},{frag},0,0,-2.65e-6,5.3e-6,1e-13,1e9,2e9,1e9,0.01,0,false,{t:e},{t:e},{szz:e},0,0,0,1,,1.4e-16")
     };
     let text = format!("{header}\n{}\n{}\n{}\n", row(1, 0.0, false), row(2, 0.5 * t, false), row(3, t, true));
     std::fs::write(dir.join("failures.csv"), text).unwrap();
@@ -581,6 +581,62 @@ fn failure_stress_separates_the_traction_on_the_surface_plane_from_the_plane_str
          assert abs(float(rows[1][3])) < 1e-9 and abs(float(rows[1][5]) + 2/3) < 5e-3, rows\n",
         dir.display().to_string(),
         dir.display().to_string(),
+        dir.display().to_string()
+    );
+    let out =
+        std::process::Command::new(py).current_dir(env!("CARGO_MANIFEST_DIR")).args(["-c", &code]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// postprocess/damage_convergence.py on a hand-made run: a 6×6×3 block of 5 µm particles whose
+/// damage is 0.4 everywhere (and 0 in the initial frame), one removed particle with D = 1.3 in
+/// failures.csv. The integrals are the field times the material volume m/ρ, the largest damage
+/// 0.4, and the ball averages lie between 0.4 and 1.3, above 0.4 only within ℓ of the removed
+/// particle (which counts with its damage and volume).
+#[test]
+fn damage_convergence_integrates_and_averages_a_hand_made_damage_field() {
+    let Some(py) = python() else { return };
+    let dir = scratch("damage-convergence");
+    std::fs::create_dir_all(&dir).unwrap();
+    let dx: f64 = 5e-6;
+    std::fs::write(dir.join("case.toml"), format!("[target]\nmaterial = \"ti-6al-4v\"\nfinest_spacing = {dx:e}\n"))
+        .unwrap();
+    let header = fvpm::io::failures::FAILURES_COLUMNS.join(",");
+    let removed = format!(
+        "0,999,false,0,0,{:e},{dx:e},1e-13,1e9,2e9,1e9,0.3,0,false,0,0,0,0,0,0,1.3,,{:e}",
+        0.5 * dx,
+        dx.powi(3)
+    );
+    std::fs::write(dir.join("failures.csv"), format!("{header}\n{removed}\n")).unwrap();
+    let mut p = Particles::default();
+    for k in 0..3 {
+        for j in 0..6 {
+            for i in 0..6 {
+                let x = Vec3::new((i as f64 - 2.5) * dx, (j as f64 - 2.5) * dx, -(k as f64 + 0.5) * dx);
+                p.push(p.len() as u64, 0, x, dx, 0.55 * dx);
+                let n = p.len() - 1;
+                p.mass[n] = 4430.0 * dx.powi(3);
+                p.density[n] = 4430.0;
+            }
+        }
+    }
+    let mut w = VtkHdfWriter::create(&dir.join("fields.vtkhdf")).unwrap();
+    w.write_step(0.0, &p).unwrap();
+    for s in p.plastic.iter_mut() {
+        s.damage = 0.4;
+        s.eqps = 0.1;
+    }
+    w.write_step(1.0e-7, &p).unwrap();
+    drop(w);
+    let code = format!(
+        "import sys; sys.path.insert(0, 'postprocess'); import damage_convergence as d\n\
+         from pathlib import Path\n\
+         r = d.analyse(Path({:?}), [1], [4.0, 30.0], 30.0)['rows'][1]\n\
+         v = 108 * 125.0  # µm³\n\
+         assert abs(r['dmax'] - 0.4) < 1e-12 and r['removed'] == 1, r\n\
+         assert abs(r['dint'] - 0.4 * v) < 1e-6 * v and abs(r['eint'] - 0.1 * v) < 1e-6 * v, r\n\
+         assert abs(r[4.0] - 0.4) < 1e-12, r  # ℓ = 4 µm < the 6.1 µm from the removed particle to the nearest centre\n\
+         assert 0.4 < r[30.0] < 1.3, r\n",
         dir.display().to_string()
     );
     let out =
