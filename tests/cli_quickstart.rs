@@ -62,7 +62,7 @@ fn quickstart_erodes_says_so_and_writes_every_contract_file_and_field() {
     let a = out_dir("t2");
     let stdout = run_quickstart(&a, 2);
     // The result block: what the run found and where its files are.
-    for line in ["erosion rate", "eroded mass", "removed particles", "wall time", "output", "postprocess/report.py"] {
+    for line in ["erosion rate", "eroded mass", "removed particles", "wall time", "output", "scripts/report"] {
         assert!(stdout.contains(line), "result block lacks {line:?}:\n{stdout}");
     }
     assert!(stdout.contains(&a.display().to_string()), "result block must name the output folder:\n{stdout}");

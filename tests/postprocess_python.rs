@@ -284,7 +284,7 @@ fn tiny_run(name: &str) -> PathBuf {
     dir
 }
 
-/// `postprocess/report.py RUN_DIR` on a real (tiny, two-impact) run through the binary: the
+/// `scripts/report RUN_DIR` (postprocess/report.py) on a real (tiny, two-impact) run through the binary: the
 /// four figures are PNG images of some size and `index.md` links each of them; the run's
 /// `fields.xdmf` opens in VTK's Xdmf2 reader with every step and the VTKHDF's values.
 #[test]
@@ -292,7 +292,9 @@ fn the_run_report_writes_its_figures_and_index_and_the_xdmf_sidecar_reads_as_the
     let Some(py) = python() else { return };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tiny_run("report");
-    run(&py, &[root.join("postprocess/report.py").to_str().unwrap(), dir.to_str().unwrap()]);
+    // Through `scripts/report`, the command the result block prints (it makes .venv if missing).
+    let out = Command::new(root.join("scripts/report")).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "scripts/report: {}", String::from_utf8_lossy(&out.stderr));
     let index = std::fs::read_to_string(dir.join("report/index.md")).unwrap();
     for png in ["erosion.png", "impacts.png", "section.png", "surface.png"] {
         check_png(&dir.join("report").join(png), 10_000);

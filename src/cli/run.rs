@@ -84,16 +84,17 @@ pub fn result_block(s: &Summary, dir: &Path, budget: usize) -> String {
     let stopped = if s.n_impacts < budget { format!(" of {budget} (stopped when steady)") } else { String::new() };
     format!(
         "\nresult\n  erosion rate  {rate}\n  impacts       {}{stopped}, erodent mass {:.4e} kg\n  \
-         eroded mass   {:.4e} kg = {removed} removed particles ({:.3} mg/g of the initial target {:.4e} kg)\n  \
+         eroded mass   {:.4e} kg = {removed} removed particles ({:.4} % of the initial target, {:.4e} kg)\n  \
          crater        depth {:.2} µm, lip {:.2} µm, net volume {:.3e} m³ below the original surface\n  \
          wall time     {:.1} s, {} steps, {:.3e} particle-steps/s on {} thread{}\n  \
          output        {d}/ (summary.json, impacts.csv, failures.csv, fields.vtkhdf + fields.xdmf, checkpoint.h5)\n  \
-         next          .venv/bin/python postprocess/report.py {d}   (figures into {d}/report/)\n                \
+         next          scripts/report {d}   (figures into {d}/report/; makes the Python environment)\n                \
          open {d}/fields.vtkhdf in ParaView ≥ 5.12, {d}/fields.xdmf in 5.9–5.11\n",
         s.n_impacts,
         s.erodent_mass_kg,
         s.eroded_mass_kg,
-        1e3 * s.eroded_mass_kg / s.initial_target_mass_kg.max(f64::MIN_POSITIVE),
+        // A share of the target, in %: mg/g is kept for the rate, per gram of erodent.
+        1e2 * s.eroded_mass_kg / s.initial_target_mass_kg.max(f64::MIN_POSITIVE),
         s.initial_target_mass_kg,
         1e6 * s.crater_depth_m,
         1e6 * s.lip_height_m,
@@ -127,6 +128,8 @@ mod tests {
         let b = result_block(&summary(true, 1e-10), dir, 200);
         assert!(b.contains("1.2500 ± 0.50 mg/g (95 %), steady from impact 12"), "{b}");
         assert!(b.contains("40 of 200 (stopped when steady)") && b.contains("out/run/ (summary.json"), "{b}");
+        // 1e-10 kg of a 1e-6 kg target.
+        assert!(b.contains("(0.0100 % of the initial target, 1.0000e-6 kg)"), "{b}");
         let b = result_block(&summary(false, 1e-10), dir, 40);
         assert!(b.contains("not steady after 40 impacts") && !b.contains('±'), "{b}");
         // 1e-10 kg over 6.5e-8 kg of erodent: 1.538 mg/g so far.
