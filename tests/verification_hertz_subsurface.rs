@@ -183,20 +183,19 @@ fn measure(per_radius: f64, levels: u32, name: &str) -> (Measured, f64, f64) {
     ignore = "second tier: scripts/test runs it (cargo test --features slow-tests)"
 )]
 fn hertz_stresses_below_the_top_layer_follow_johnsons_closed_form() {
-    const TEST: &str = "hertz_stresses_below_the_top_layer_follow_johnsons_closed_form";
     let (m, f_peak, f_hertz) = measure(5.0, 5, "hertz-subsurface");
     let rel_f = (f_peak - f_hertz) / f_hertz;
-    eprintln!("VERIFY name=hertz_subsurface.peak_force measured={f_peak:e} expected={f_hertz:e} tolerance=0.03 unit=N cmp=rel_lt test={TEST}");
+    eprintln!("VERIFY name=hertz_subsurface.peak_force measured={f_peak:e} expected={f_hertz:e} tolerance=0.03 unit=N cmp=rel_lt test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form");
     assert!(
         rel_f.abs() < 0.03,
         "peak force {f_peak:.2} N against Hertz {f_hertz:.2} N ({rel_f:+.4}); the closed form needs the half-space's"
     );
     assert!(m.axis.len() >= 6, "layers on the axis within 1.5 a: {}", m.axis.len());
     let (z0, szz0, cz0, srr0, cr0) = m.axis[0];
-    eprintln!("VERIFY name=hertz_subsurface.top_layer_sigma_z measured={szz0:e} expected={cz0:e} tolerance=0 unit=p0 cmp=info test={TEST}");
-    eprintln!("VERIFY name=hertz_subsurface.top_layer_sigma_r measured={srr0:e} expected={cr0:e} tolerance=0 unit=p0 cmp=info test={TEST}");
+    eprintln!("VERIFY name=hertz_subsurface.top_layer_sigma_z measured={szz0:e} expected={cz0:e} tolerance=0 unit=p0 cmp=info test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form");
+    eprintln!("VERIFY name=hertz_subsurface.top_layer_sigma_r measured={srr0:e} expected={cr0:e} tolerance=0 unit=p0 cmp=info test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form");
     eprintln!(
-        "VERIFY name=hertz_subsurface.edge_radial measured={:e} expected={:e} tolerance=0 unit=p0 cmp=info test={TEST}",
+        "VERIFY name=hertz_subsurface.edge_radial measured={:e} expected={:e} tolerance=0 unit=p0 cmp=info test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form",
         m.edge_radial.0, m.edge_radial.1
     );
     assert!(z0 < 0.11, "the top layer's centre at z = {z0:.3} a");
@@ -204,8 +203,8 @@ fn hertz_stresses_below_the_top_layer_follow_johnsons_closed_form() {
     // ≤ 0.014 p₀; the second layer's σ_z, 0.3 a deep, is the largest difference).
     let worst_z = m.axis[1..].iter().map(|l| (l.1 - l.2).abs()).fold(0.0, f64::max);
     let worst_r = m.axis[1..].iter().map(|l| (l.3 - l.4).abs()).fold(0.0, f64::max);
-    eprintln!("VERIFY name=hertz_subsurface.axis_sigma_z measured={worst_z:e} expected=0 tolerance=0.06 unit=p0 cmp=abs_lt test={TEST}");
-    eprintln!("VERIFY name=hertz_subsurface.axis_sigma_r measured={worst_r:e} expected=0 tolerance=0.03 unit=p0 cmp=abs_lt test={TEST}");
+    eprintln!("VERIFY name=hertz_subsurface.axis_sigma_z measured={worst_z:e} expected=0 tolerance=0.06 unit=p0 cmp=abs_lt test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form");
+    eprintln!("VERIFY name=hertz_subsurface.axis_sigma_r measured={worst_r:e} expected=0 tolerance=0.03 unit=p0 cmp=abs_lt test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form");
     assert!(
         worst_z < 0.06,
         "σ_z on the axis below the top layer differs from Johnson's by {worst_z:.4} p0 (tolerance 0.06)"
@@ -215,6 +214,6 @@ fn hertz_stresses_below_the_top_layer_follow_johnsons_closed_form() {
         "σ_r on the axis below the top layer differs from Johnson's by {worst_r:.4} p0 (tolerance 0.03)"
     );
     // Outside the contact the top layer carries almost no normal stress (measured 0.011 p₀).
-    eprintln!("VERIFY name=hertz_subsurface.free_surface_sigma_z measured={:e} expected=0 tolerance=0.03 unit=p0 cmp=abs_lt test={TEST}", m.free_normal);
+    eprintln!("VERIFY name=hertz_subsurface.free_surface_sigma_z measured={:e} expected=0 tolerance=0.03 unit=p0 cmp=abs_lt test=hertz_stresses_below_the_top_layer_follow_johnsons_closed_form", m.free_normal);
     assert!(m.free_normal < 0.03, "top layer |σ_z| between 1.3 a and 2 a: {:.4} p0 (tolerance 0.03)", m.free_normal);
 }
