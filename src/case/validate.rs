@@ -208,9 +208,8 @@ pub fn validate(case: &ResolvedCase, file: &str) -> Result<(), InputError> {
     let l = case.damage.length;
     if case.damage.regularisation == super::Regularisation::Nonlocal && !(l.is_finite() && l > 0.0) {
         return err("damage.length", format!("must be > 0 with regularisation = \"nonlocal\", got {}", fmt_num(l)));
-    } else {
-        non_negative(file, "damage.length", case.damage.length)?;
     }
+    non_negative(file, "damage.length", l)?;
 
     // [steady]
     if s.min_impacts < 2 {

@@ -40,19 +40,19 @@ use std::collections::VecDeque;
 /// the solver whole because a removal updates its state: neighbour lists, the geometry of the
 /// spheres it touched, weights and the ALE reference of the surviving particles.
 pub fn remove_failed(solver: &mut Solver, world: &mut World) -> Result<usize, StepError> {
-    let failed = match solver.params.damage_regularisation {
-        DamageRegularisation::Local => world.particles.plastic.iter().any(|s| s.damage >= 1.0),
-        DamageRegularisation::Nonlocal { length } => {
-            solver.ws.nonlocal.evaluate(length, &world.particles, &world.failures)
-        }
-    };
-    if !failed {
-        return Ok(0);
-    }
+    // Which particles stay: D < 1 (local), or D̄ < 1 where it was evaluated (nonlocal: NaN, not
+    // evaluated, cannot fail).
     let mut keep: Vec<bool> = match solver.params.damage_regularisation {
-        DamageRegularisation::Local => world.particles.plastic.iter().map(|s| s.damage < 1.0).collect(),
-        // NaN (not evaluated: it cannot fail) keeps the particle.
-        DamageRegularisation::Nonlocal { .. } => {
+        DamageRegularisation::Local => {
+            if !world.particles.plastic.iter().any(|s| s.damage >= 1.0) {
+                return Ok(0);
+            }
+            world.particles.plastic.iter().map(|s| s.damage < 1.0).collect()
+        }
+        DamageRegularisation::Nonlocal { length } => {
+            if !solver.ws.nonlocal.evaluate(length, &world.particles, &world.failures) {
+                return Ok(0);
+            }
             solver.ws.nonlocal.nonlocal.iter().map(|d| d.is_nan() || *d < 1.0).collect()
         }
     };
